@@ -47,6 +47,7 @@
 //! The p-k method on tabulated Q(ik) is in [`pk`]; worst-case search over parameter boxes and
 //! the nonlinear verification runs are in [`worst`].
 
+pub mod decouple;
 pub mod pk;
 pub mod plots;
 pub mod track;
@@ -89,6 +90,42 @@ pub struct FlutterOptions {
     pub trim: TrimSettings,
     /// Worker threads for the linearizations (0: all available cores).
     pub threads: usize,
+    /// Eigensolver of the analysed matrices (default [`Eigensolver::Auto`]).
+    pub eigensolver: Eigensolver,
+}
+
+/// Eigensolver of the analysed state matrices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Eigensolver {
+    /// [`Eigensolver::Decoupled`] for systems with aerodynamic-lag states and at least
+    /// [`DECOUPLED_MIN_STATES`] analysed states, [`Eigensolver::Dense`] otherwise.
+    #[default]
+    Auto,
+    /// faer's dense nonsymmetric eigendecomposition of the whole matrix.
+    Dense,
+    /// Spectral decoupling of the lag states ([`decouple`]); falls back to the dense one at a
+    /// point where its iterations do not converge.
+    Decoupled,
+}
+
+/// Smallest analysed system for which [`Eigensolver::Auto`] decouples the lag states (below
+/// it the dense decomposition takes a few milliseconds at most).
+pub const DECOUPLED_MIN_STATES: usize = 100;
+
+impl std::str::FromStr for Eigensolver {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            "dense" => Ok(Self::Dense),
+            "decoupled" => Ok(Self::Decoupled),
+            _ => Err(Error::invalid(
+                "eigensolver",
+                format!("expected auto, dense or decoupled, found `{s}`"),
+            )),
+        }
+    }
 }
 
 impl FlutterOptions {
@@ -100,6 +137,7 @@ impl FlutterOptions {
             tolerance: DEFAULT_TOLERANCE,
             trim: TrimSettings::default(),
             threads: 0,
+            eigensolver: Eigensolver::Auto,
         }
     }
 
@@ -279,6 +317,10 @@ pub struct PointSystem {
     pub kept: Vec<usize>,
     /// The analysed part of A, row-major `kept.len()` square.
     pub a: Vec<f64>,
+    /// Positions (in the analysed part) of the aerodynamic-lag states.
+    pub lag: Vec<usize>,
+    /// Eigensolver ([`FlutterOptions::eigensolver`]).
+    pub eigensolver: Eigensolver,
     /// Where it was linearized.
     pub state: OperatingState,
 }
@@ -299,8 +341,35 @@ impl PointSystem {
     }
     /// Eigenvalues and unit right eigenvectors of the analysed A.
     pub fn eigen(&self) -> Result<(Vec<C>, Vec<Vec<C>>), Error> {
+        self.eigen_warm(None).map(|(vals, vecs, _)| (vals, vecs))
+    }
+    /// Whether [`Self::eigen`] tries the decoupled route first.
+    pub fn decoupled(&self) -> bool {
+        !self.lag.is_empty()
+            && match self.eigensolver {
+                Eigensolver::Auto => self.n() >= DECOUPLED_MIN_STATES,
+                Eigensolver::Dense => false,
+                Eigensolver::Decoupled => true,
+            }
+    }
+    /// [`Self::eigen`] warm-started from the decoupling at a nearby flight condition; returns
+    /// this point's decoupling (None where the dense decomposition was used).
+    #[allow(clippy::type_complexity)]
+    pub fn eigen_warm(
+        &self,
+        warm: Option<&decouple::Warm>,
+    ) -> Result<(Vec<C>, Vec<Vec<C>>, Option<decouple::Warm>), Error> {
+        if self.decoupled()
+            && let Ok((vals, vecs, w, _)) = decouple::eigen(&self.a, self.n(), &self.lag, warm)
+        {
+            return Ok((vals, vecs, Some(w)));
+        }
         let (vals, vecs) = eigen(&self.a, self.n())?;
-        Ok((vals, vecs.iter().map(|v| track::normalized(v)).collect()))
+        Ok((
+            vals,
+            vecs.iter().map(|v| track::normalized(v)).collect(),
+            None,
+        ))
     }
     /// The analysed part as a [`LinearModel`] (A only; B, C, D empty) for modal analysis.
     pub fn reduced_model(&self) -> LinearModel {
@@ -364,6 +433,10 @@ pub fn system_at_state(
         .map(|(i, j)| lin.a[i * n + j])
         .collect();
     let air = Atmosphere::new().at_geometric(opts.altitude);
+    let has_lags = model.blocks.lags.end > model.blocks.lags.start;
+    let lag = (0..kept.len())
+        .filter(|&k| has_lags && lin.states.signals[kept[k]].name.starts_with("lag"))
+        .collect();
     Ok(PointSystem {
         airspeed,
         mach: airspeed / air.speed_of_sound,
@@ -371,6 +444,8 @@ pub fn system_at_state(
         lin,
         kept,
         a,
+        lag,
+        eigensolver: opts.eigensolver,
         state,
     })
 }
@@ -486,6 +561,27 @@ pub struct FlutterResult {
     pub states: Vec<String>,
     /// Warnings (truncated sweep, ...).
     pub warnings: Vec<String>,
+    /// How the eigenvalues of the sweep and bisection points were computed.
+    pub eigensolver: EigenCount,
+}
+
+/// Points whose eigenvalues came from each eigensolver ([`FlutterOptions::eigensolver`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct EigenCount {
+    /// Points decomposed by decoupling the lag states ([`decouple`]).
+    pub decoupled_points: usize,
+    /// Points decomposed densely (by choice, or where the decoupling did not converge).
+    pub dense_points: usize,
+}
+
+impl EigenCount {
+    fn add(&mut self, decoupled: bool) {
+        if decoupled {
+            self.decoupled_points += 1;
+        } else {
+            self.dense_points += 1;
+        }
+    }
 }
 
 impl FlutterResult {
@@ -574,6 +670,8 @@ struct Evaluated {
     sys: PointSystem,
     vals: Vec<C>,
     vecs: Vec<Vec<C>>,
+    /// Decomposed by decoupling (not densely).
+    decoupled: bool,
 }
 
 fn evaluate(
@@ -581,23 +679,68 @@ fn evaluate(
     v: f64,
     st: OperatingState,
     opts: &FlutterOptions,
+    warm: &mut WarmStart,
 ) -> Result<Evaluated, Error> {
     let sys = system_at_state(model, v, st, opts)?;
-    let (vals, vecs) = sys.eigen()?;
-    Ok(Evaluated { sys, vals, vecs })
+    let guess = warm.guess(v);
+    let (vals, vecs, next) = sys.eigen_warm(guess.as_ref())?;
+    // A point that fell back to the dense decomposition keeps the older warm starts.
+    let decoupled = next.is_some();
+    if let Some(next) = next {
+        warm.push(v, next);
+    }
+    Ok(Evaluated {
+        sys,
+        vals,
+        vecs,
+        decoupled,
+    })
 }
 
-/// `f` over `items` on up to `threads` scoped threads, results in order.
-fn par_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+/// The last two decouplings along a sweep (airspeed, solution), extrapolated linearly to the
+/// next airspeed as the start of its iterations.
+#[derive(Default)]
+struct WarmStart {
+    prev: Option<(f64, decouple::Warm)>,
+    last: Option<(f64, decouple::Warm)>,
+}
+
+impl WarmStart {
+    fn guess(&self, v: f64) -> Option<decouple::Warm> {
+        match (&self.prev, &self.last) {
+            (Some((v0, w0)), Some((v1, w1))) if v1 != v0 => {
+                Some(decouple::Warm::extrapolate(w0, w1, (v - v1) / (v1 - v0)))
+            }
+            (_, Some((_, w1))) => Some(w1.clone()),
+            _ => None,
+        }
+    }
+    fn push(&mut self, v: f64, w: decouple::Warm) {
+        self.prev = self.last.take();
+        self.last = Some((v, w));
+    }
+}
+
+/// `f` over `items` on up to `threads` scoped threads, results in order. Each thread takes a
+/// contiguous chunk in order and carries a state `S` (a warm start) from item to item.
+fn par_map<T: Sync, S: Default, R: Send>(
+    items: &[T],
+    threads: usize,
+    f: impl Fn(&T, &mut S) -> R + Sync,
+) -> Vec<R> {
+    let run = |c: &[T]| {
+        let mut st = S::default();
+        c.iter().map(|x| f(x, &mut st)).collect::<Vec<R>>()
+    };
     if threads <= 1 || items.len() <= 1 {
-        return items.iter().map(f).collect();
+        return run(items);
     }
     let chunk = items.len().div_ceil(threads);
-    let f = &f;
+    let run = &run;
     std::thread::scope(|s| {
         let handles: Vec<_> = items
             .chunks(chunk)
-            .map(|c| s.spawn(move || c.iter().map(f).collect::<Vec<R>>()))
+            .map(|c| s.spawn(move || run(c)))
             .collect();
         handles
             .into_iter()
@@ -605,6 +748,9 @@ fn par_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + 
             .collect()
     })
 }
+
+/// Sweep points per thread in one batch of [`sweep`] (consecutive points share warm starts).
+const POINTS_PER_THREAD: usize = 8;
 
 /// Labels of all eigenvalues at the first point (module docs).
 fn labels(model: &Model, ev: &Evaluated) -> Result<Vec<String>, Error> {
@@ -671,7 +817,7 @@ fn closed_loop_labels(
     let open = open_loop(&base)?;
     let (_, v) = fam.at(p0)?;
     let st = operating_state(&open.model, v, fam.opts, None)?;
-    let oev = evaluate(&open.model, v, st, fam.opts)?;
+    let oev = evaluate(&open.model, v, st, fam.opts, &mut WarmStart::default())?;
     let olab = labels(&open.model, &oev)?;
     let cn = ev.sys.states().names();
     let on = oev.sys.states().names();
@@ -834,6 +980,7 @@ pub fn sweep(
         opts,
     };
     let mut warnings = Vec::new();
+    let mut count = EigenCount::default();
     // Phase 1 (sequential, warm-started): operating states.
     let mut states: Vec<(Arc<Model>, f64, OperatingState)> = Vec::with_capacity(values.len());
     for (i, &p) in values.iter().enumerate() {
@@ -870,18 +1017,19 @@ pub fn sweep(
     let mut crossing: Vec<Option<(End, End)>> = Vec::new();
     let mut start_growing: Vec<bool> = Vec::new();
     let mut prev_trim: Option<OperatingPoint> = None;
-    let batch = threads.max(1);
+    let batch = threads.max(1) * POINTS_PER_THREAD;
     let mut idx = 0;
     while idx < np {
         let end = (idx + batch).min(np);
         let items: Vec<usize> = (idx..end).collect();
-        let evs = par_map(&items, threads, |&i| {
+        let evs = par_map(&items, threads, |&i, warm: &mut WarmStart| {
             let (m, v, st) = &states[i];
-            evaluate(m, *v, st.clone(), opts)
+            evaluate(m, *v, st.clone(), opts, warm)
         });
         for (k, ev) in evs.into_iter().enumerate() {
             let i = idx + k;
             let ev = ev?;
+            count.add(ev.decoupled);
             let (ref m, v, _) = states[i];
             points.push(point(values[i], v));
             if i == 0 {
@@ -963,7 +1111,7 @@ pub fn sweep(
         let Some((lo, hi)) = crossing[t].clone() else {
             continue;
         };
-        let (lo, hi, steps) = refine(&fam, lo, hi, opts)?;
+        let (lo, hi, steps) = refine(&fam, lo, hi, opts, &mut count)?;
         let (m, vh) = fam.at(hi.p)?;
         let tt = if hi.val.0 != lo.val.0 {
             (-lo.val.0 / (hi.val.0 - lo.val.0)).clamp(0.0, 1.0)
@@ -1028,6 +1176,7 @@ pub fn sweep(
         unstable_at_start,
         states: state_names,
         warnings,
+        eigensolver: count,
     })
 }
 
@@ -1037,13 +1186,15 @@ fn refine(
     mut lo: End,
     mut hi: End,
     opts: &FlutterOptions,
+    count: &mut EigenCount,
 ) -> Result<(End, End, usize), Error> {
     let mut steps = 0;
     while hi.p - lo.p > opts.tolerance * lo.p.abs().max(hi.p.abs()) && steps < 60 {
         let mid = 0.5 * (lo.p + hi.p);
         let (m, v, st) = fam.state(mid, lo.trim.as_ref())?;
         let trim_mid = st.trim.clone();
-        let ev = evaluate(&m, v, st, opts)?;
+        let ev = evaluate(&m, v, st, opts, &mut WarmStart::default())?;
+        count.add(ev.decoupled);
         let j = track::best_match(&lo.vec, lo.val, &ev.vals, &ev.vecs);
         let e = End {
             p: mid,

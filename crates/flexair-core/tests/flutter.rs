@@ -16,7 +16,8 @@ use flexair_core::flutter::worst::{
     ParameterRange, VerifySettings, verify, with_parameters, worst_case,
 };
 use flexair_core::flutter::{
-    self, FlutterOptions, InstabilityKind, SweepParameter, open_loop, point_system, rebuild,
+    self, Eigensolver, FlutterOptions, FlutterResult, InstabilityKind, SweepParameter, open_loop,
+    point_system, rebuild,
 };
 use flexair_core::spec::load::{Format, Located, parse_str};
 use flexair_core::spec::{AircraftSpec, ControlLawSpec};
@@ -774,4 +775,100 @@ fn bad_control_laws_and_parameters_are_clear_errors() {
     assert!(flutter::sweep(&a, &SweepParameter::Airspeed, &[250.0, 240.0], &free()).is_err());
     let e = flutter::pk::sweep(&a, &[200.0, 210.0], &free()).unwrap_err();
     assert!(e.to_string().contains("tabulated"), "{e}");
+}
+
+/// Same sweep with the dense and the decoupled eigensolver: the same tracks (names), the same
+/// eigenvalues of every non-lag track at every point, the same onsets. Lag roots in a
+/// coincident cluster may swap members between tracks (their eigenvectors are not unique), so
+/// they are compared as a set per point.
+fn assert_same_sweep(a: &LoadedAircraft, speeds: &[f64], opts: &FlutterOptions) -> FlutterResult {
+    let with = |e: Eigensolver| {
+        let o = FlutterOptions {
+            eigensolver: e,
+            ..opts.clone()
+        };
+        flutter::sweep(a, &SweepParameter::Airspeed, speeds, &o).unwrap()
+    };
+    let (d, c) = (with(Eigensolver::Dense), with(Eigensolver::Decoupled));
+    // The same points (sweep and bisection) were decomposed.
+    assert_eq!(d.eigensolver.decoupled_points, 0);
+    assert_eq!(
+        c.eigensolver.decoupled_points + c.eigensolver.dense_points,
+        d.eigensolver.dense_points
+    );
+    let names = |r: &FlutterResult| {
+        let mut v: Vec<String> = r.modes.iter().map(|m| m.name.clone()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&d), names(&c));
+    let close = |x: (f64, f64), y: (f64, f64)| {
+        (x.0 - y.0).hypot(x.1 - y.1) <= 1e-8 * x.0.hypot(x.1).max(1.0)
+    };
+    let mut lag_values = (Vec::new(), Vec::new());
+    for md in &d.modes {
+        let mc = c.mode(&md.name).expect("same names");
+        if md.name.starts_with("lag") {
+            lag_values.0.extend(md.values.iter().copied());
+            lag_values.1.extend(mc.values.iter().copied());
+            continue;
+        }
+        for (i, (x, y)) in md.values.iter().zip(&mc.values).enumerate() {
+            // A real double root splits into a pair with a tiny imaginary part of either sign.
+            let near_real = x.1.abs() <= 1e-4 * x.0.abs();
+            assert!(
+                close(*x, *y) || (near_real && close(*x, (y.0, -y.1))),
+                "{} at point {i}: dense {x:?}, decoupled {y:?}",
+                md.name
+            );
+        }
+    }
+    for y in &lag_values.1 {
+        assert!(
+            lag_values
+                .0
+                .iter()
+                .any(|x| close(*x, *y) || close(*x, (y.0, -y.1))),
+            "lag root {y:?} not in the dense sweep"
+        );
+    }
+    assert_eq!(d.instabilities.len(), c.instabilities.len());
+    for (x, y) in d.instabilities.iter().zip(&c.instabilities) {
+        assert_eq!((x.kind, &x.mode), (y.kind, &y.mode));
+        assert!(
+            (x.parameter - y.parameter).abs() <= 1e-6 * x.parameter,
+            "{x:?} vs {y:?}"
+        );
+        assert!((x.frequency_hz - y.frequency_hz).abs() <= 1e-6 * x.frequency_hz.max(1e-3));
+    }
+    c
+}
+
+#[test]
+fn decoupled_eigensolver_gives_the_dense_sweep() {
+    // Typical section (4 Roger lags on plunge and pitch): flutter and divergence onsets.
+    let ts = section();
+    let bw = ts.b * ts.omega_theta;
+    let speeds: Vec<f64> = range(0.5, 3.2, 0.1).iter().map(|v| v * bw).collect();
+    let r = assert_same_sweep(&typical(), &speeds, &clamped());
+    assert!(r.flutter().is_some() && r.divergence().is_some());
+    // Its aerodynamic coupling is strong: up to about 150 m/s the lag states decouple, beyond
+    // (towards divergence, a real root running into the lag roots) the dense fallback takes
+    // over, with the same results.
+    let e = r.eigensolver;
+    assert!(e.decoupled_points >= 10 && e.dense_points >= 5, "{e:?}");
+    // Synthetic 20 modes x 4 lags, clamped (126 analysed states, 84 of them lag states).
+    let text = flexair_core::synthetic::aircraft_toml(20, 4);
+    let syn = load_aircraft_str("synthetic.toml", &text, Format::Toml).unwrap();
+    let opts = FlutterOptions {
+        clamped: true,
+        threads: 2,
+        ..FlutterOptions::at_altitude(3000.0)
+    };
+    let r = assert_same_sweep(&syn, &range(50.0, 150.0, 10.0), &opts);
+    // At 50 m/s the lag root -(V/b) beta = -20 1/s equals the elevator actuator root
+    // (time constant 0.05 s) that it reads: no decoupling exists there, that one point is
+    // decomposed densely.
+    assert_eq!(r.eigensolver.dense_points, 1, "{:?}", r.eigensolver);
+    assert_eq!(r.eigensolver.decoupled_points, 10);
 }

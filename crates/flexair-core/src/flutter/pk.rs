@@ -534,6 +534,7 @@ pub fn sweep(
         unstable_at_start,
         states: file_names,
         warnings,
+        eigensolver: super::EigenCount::default(),
     })
 }
 

@@ -81,6 +81,11 @@ pub struct FlutterArgs {
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Eigensolver of the state-space method: auto (decoupled for systems with lag states and
+    /// at least 100 analysed states, else dense), dense, or decoupled (spectral decoupling of
+    /// the aerodynamic-lag states, with a dense fallback where it does not converge).
+    #[arg(long, default_value = "auto")]
+    pub eigensolver: flutter::Eigensolver,
 }
 
 /// Parse `START:STOP:STEP` (inclusive of STOP within 1e-9 of a step) or a single number.
@@ -228,6 +233,7 @@ fn result_json(
         "instabilities": r.instabilities,
         "unstable_at_start": r.unstable_at_start,
         "warnings": r.warnings,
+        "eigensolver": r.eigensolver,
         "sweep": sweep_json(r),
     });
     if gain {
@@ -251,6 +257,14 @@ fn print_result(r: &FlutterResult, loop_name: &str, method: &str) {
     );
     for w in &r.warnings {
         say!("warning: {w}");
+    }
+    let e = r.eigensolver;
+    if e.decoupled_points > 0 {
+        say!(
+            "eigenvalues: {} points by decoupling the lag states, {} dense",
+            e.decoupled_points,
+            e.dense_points
+        );
     }
     let line = |label: &str, i: Option<&flutter::Instability>| match i {
         Some(i) => {
@@ -380,6 +394,7 @@ pub fn run(a: FlutterArgs) -> Result<(), Error> {
         clamped: a.clamped || a.method == Method::Pk,
         tolerance: a.tolerance,
         threads: a.threads,
+        eigensolver: a.eigensolver,
         ..FlutterOptions::at_altitude(a.altitude)
     };
     let (parameter, values) = match (&a.gain_sweep, &a.law) {

@@ -699,7 +699,7 @@ fn evaluate(
 
 /// The last two decouplings along a sweep (airspeed, solution), extrapolated linearly to the
 /// next airspeed as the start of its iterations.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct WarmStart {
     prev: Option<(f64, decouple::Warm)>,
     last: Option<(f64, decouple::Warm)>,
@@ -721,26 +721,27 @@ impl WarmStart {
     }
 }
 
-/// `f` over `items` on up to `threads` scoped threads, results in order. Each thread takes a
-/// contiguous chunk in order and carries a state `S` (a warm start) from item to item.
-fn par_map<T: Sync, S: Default, R: Send>(
+/// `f` over `items` on up to `states.len()` scoped threads, results in order. Thread k takes
+/// the k-th contiguous chunk in order and carries `states[k]` (a warm start) from item to item.
+fn par_map<T: Sync, S: Send, R: Send>(
     items: &[T],
-    threads: usize,
+    states: &mut [S],
     f: impl Fn(&T, &mut S) -> R + Sync,
 ) -> Vec<R> {
-    let run = |c: &[T]| {
-        let mut st = S::default();
-        c.iter().map(|x| f(x, &mut st)).collect::<Vec<R>>()
-    };
-    if threads <= 1 || items.len() <= 1 {
-        return run(items);
+    let run = |c: &[T], st: &mut S| c.iter().map(|x| f(x, st)).collect::<Vec<R>>();
+    if states.len() <= 1 || items.len() <= 1 {
+        return match states.first_mut() {
+            Some(st) => run(items, st),
+            None => Vec::new(),
+        };
     }
-    let chunk = items.len().div_ceil(threads);
+    let chunk = items.len().div_ceil(states.len());
     let run = &run;
     std::thread::scope(|s| {
         let handles: Vec<_> = items
             .chunks(chunk)
-            .map(|c| s.spawn(move || run(c)))
+            .zip(states.iter_mut())
+            .map(|(c, st)| s.spawn(move || run(c, st)))
             .collect();
         handles
             .into_iter()
@@ -1018,17 +1019,24 @@ pub fn sweep(
     let mut start_growing: Vec<bool> = Vec::new();
     let mut prev_trim: Option<OperatingPoint> = None;
     let batch = threads.max(1) * POINTS_PER_THREAD;
+    let mut warm: Vec<WarmStart> = vec![WarmStart::default(); threads.max(1)];
     let mut idx = 0;
     while idx < np {
         let end = (idx + batch).min(np);
         let items: Vec<usize> = (idx..end).collect();
-        let evs = par_map(&items, threads, |&i, warm: &mut WarmStart| {
+        let evs = par_map(&items, &mut warm, |&i, warm: &mut WarmStart| {
             let (m, v, st) = &states[i];
             evaluate(m, *v, st.clone(), opts, warm)
         });
+        // The first thread of the next batch starts where the last chunk of this one ended;
+        // the others continue from their own last point.
+        let last = warm.len() - 1;
+        if last > 0 && items.len() > items.len().div_ceil(warm.len()) * last {
+            warm[0] = warm[last].clone();
+        }
         for (k, ev) in evs.into_iter().enumerate() {
             let i = idx + k;
-            let ev = ev?;
+            let mut ev = ev?;
             count.add(ev.decoupled);
             let (ref m, v, _) = states[i];
             points.push(point(values[i], v));
@@ -1083,7 +1091,8 @@ pub fn sweep(
                     ));
                 }
                 tracks[t].push(val);
-                new_vecs.push(ev.vecs[j].clone());
+                // perm is a permutation: each vector moves to exactly one track.
+                new_vecs.push(std::mem::take(&mut ev.vecs[j]));
             }
             cur_vecs = new_vecs;
             prev_trim = ev.sys.state.trim.clone();

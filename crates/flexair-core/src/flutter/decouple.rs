@@ -12,7 +12,7 @@
 //! and the lag diagonal takes few distinct values (one per lag root), each shared by many
 //! states: the *groups* G_g with value d_g (entries within a relative 1e-6 of each other; the
 //! exact d_i are used row by row). The eigenvalues are found in three exact steps, each a
-//! fixed-point iteration run to a relative change of 1e-13:
+//! fixed-point iteration run to a relative change of 1e-12:
 //!
 //! 1. **Lag block off the rest.** X (lag x rest) solving the Riccati equation
 //!    `D X - X R + AL0 = 0`, `R = A00 + A0L X`, makes `[I; X]` an invariant subspace of A:
@@ -45,7 +45,7 @@ use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::{Mat, MatRef};
 
 /// Relative change at which a fixed-point iteration has converged.
-pub const TOLERANCE: f64 = 1e-13;
+pub const TOLERANCE: f64 = 1e-12;
 /// Iteration limit of each fixed-point iteration.
 pub const MAX_ITERATIONS: usize = 60;
 /// Lag diagonal entries within this relative distance form one group.

@@ -13,7 +13,9 @@
 //! candidate pairs are assigned greedily in order of increasing cost (pairs costing more than
 //! 0.6 are not taken greedily), and whatever is left (conflicts, ambiguous shapes) is assigned
 //! optimally by the Hungarian method on the cost matrix of the leftover tracks and eigenvalues,
-//! where pairs outside a track's candidates are costed as if their MAC were 0.
+//! where pairs outside a track's candidates are costed as if their MAC were 0. The leftovers
+//! are first split into independent groups by nearest-eigenvalue links (`leftover_groups`), so
+//! a cluster of hundreds of nearly coincident lag roots costs a few small assignments.
 
 /// A complex number (re, im).
 pub type C = (f64, f64);
@@ -34,24 +36,42 @@ pub fn normalized(v: &[C]) -> Vec<C> {
 /// MAC of two unit vectors.
 #[inline]
 pub fn mac(a: &[C], b: &[C]) -> f64 {
-    let (mut re, mut im) = (0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        // conj(x) * y
+    // sum conj(x) y with four independent partial sums (the compiler does not reorder a
+    // floating-point reduction by itself; this one vectorises).
+    let mut re = [0.0; 4];
+    let mut im = [0.0; 4];
+    let n = a.len().min(b.len());
+    let m = n - n % 4;
+    let (ac, ar, bc, br) = (&a[..m], &a[m..n], &b[..m], &b[m..n]);
+    for (xs, ys) in ac.chunks_exact(4).zip(bc.chunks_exact(4)) {
+        for k in 0..4 {
+            let (x, y) = (xs[k], ys[k]);
+            re[k] += x.0 * y.0 + x.1 * y.1;
+            im[k] += x.0 * y.1 - x.1 * y.0;
+        }
+    }
+    let (mut re, mut im) = (
+        (re[0] + re[1]) + (re[2] + re[3]),
+        (im[0] + im[1]) + (im[2] + im[3]),
+    );
+    for (x, y) in ar.iter().zip(br) {
         re += x.0 * y.0 + x.1 * y.1;
         im += x.0 * y.1 - x.1 * y.0;
     }
     re * re + im * im
 }
 
+// Moduli by sqrt(re^2 + im^2) rather than hypot (several times slower, and the sweep computes
+// n^2 distances per point); eigenvalues of a state matrix are far from overflow.
 #[inline]
 fn abs(a: C) -> f64 {
-    a.0.hypot(a.1)
+    (a.0 * a.0 + a.1 * a.1).sqrt()
 }
 
 /// Relative eigenvalue distance with a floor on the scale.
 #[inline]
 pub fn distance(a: C, b: C, floor: f64) -> f64 {
-    let d = (a.0 - b.0).hypot(a.1 - b.1);
+    let d = abs((a.0 - b.0, a.1 - b.1));
     d / abs(a).max(abs(b)).max(floor)
 }
 
@@ -99,38 +119,106 @@ pub fn assign(pv: &[C], pvec: &[Vec<C>], nv: &[C], nvec: &[Vec<C>]) -> Vec<usize
         }
     }
     let lt: Vec<usize> = (0..n).filter(|&t| perm[t] == usize::MAX).collect();
-    if !lt.is_empty() {
-        let lj: Vec<usize> = (0..n).filter(|&j| !taken[j]).collect();
-        let m = lt.len();
-        // Pairs outside each track's candidate list are costed with MAC = 0 (the upper bound
-        // 1 + 0.5 min(1, d)): only the candidates' shapes are compared, which keeps this step
-        // O(m^2) in the eigenvalue distances instead of O(m^2 n) in eigenvector products (a
-        // model with hundreds of nearly coincident lag roots leaves most tracks here).
-        let mut col = vec![usize::MAX; n];
-        for (b, &j) in lj.iter().enumerate() {
-            col[j] = b;
-        }
-        let mut row = vec![usize::MAX; n];
-        for (a, &t) in lt.iter().enumerate() {
-            row[t] = a;
-        }
-        let mut c = vec![0.0; m * m];
-        for (a, &t) in lt.iter().enumerate() {
-            for (b, &j) in lj.iter().enumerate() {
-                c[a * m + b] = 1.0 + 0.5 * distance(pv[t], nv[j], floor).min(1.0);
-            }
-        }
-        for &(cost, t, j) in &pairs {
-            if row[t] != usize::MAX && col[j] != usize::MAX {
-                c[row[t] * m + col[j]] = cost;
-            }
-        }
-        let h = hungarian(&c, m);
-        for (a, &t) in lt.iter().enumerate() {
-            perm[t] = lj[h[a]];
+    if lt.is_empty() {
+        return perm;
+    }
+    let lj: Vec<usize> = (0..n).filter(|&j| !taken[j]).collect();
+    let m = lt.len();
+    // Pairs outside each track's candidate list are costed with MAC = 0 (the upper bound
+    // 1 + 0.5 min(1, d)): only the candidates' shapes are compared, which keeps this step
+    // O(m^2) in the eigenvalue distances instead of O(m^2 n) in eigenvector products (a
+    // model with hundreds of nearly coincident lag roots leaves most tracks here).
+    let mut cand = std::collections::HashMap::new();
+    for &(c, t, j) in &pairs {
+        cand.entry((t, j)).or_insert(c);
+    }
+    let cost_of = |t: usize, j: usize| {
+        cand.get(&(t, j))
+            .copied()
+            .unwrap_or_else(|| 1.0 + 0.5 * distance(pv[t], nv[j], floor).min(1.0))
+    };
+    for (ts, js) in leftover_groups(&lt, &lj, pv, nv, floor) {
+        let k = ts.len();
+        let c: Vec<f64> = ts
+            .iter()
+            .flat_map(|&t| js.iter().map(move |&j| (t, j)))
+            .map(|(t, j)| cost_of(t, j))
+            .collect();
+        let h = hungarian(&c, k);
+        for (a, &t) in ts.iter().enumerate() {
+            perm[t] = js[h[a]];
         }
     }
+    debug_assert!(m == 0 || perm.iter().all(|&j| j < n));
     perm
+}
+
+/// Independent groups of the leftover tracks `lt` (previous values `pv`) and eigenvalues `lj`
+/// (new values `nv`) for the optimal assignment: each track is linked with its nearest
+/// leftover eigenvalue and each eigenvalue with its nearest leftover track (relative
+/// distance); connected groups with as many tracks as eigenvalues are assigned on their own,
+/// the unbalanced ones together. Coincident clusters (hundreds of lag roots) so fall apart into
+/// small groups, and the assignment costs about sum k^3 over the groups instead of m^3.
+fn leftover_groups(
+    lt: &[usize],
+    lj: &[usize],
+    pv: &[C],
+    nv: &[C],
+    floor: f64,
+) -> Vec<(Vec<usize>, Vec<usize>)> {
+    let m = lt.len();
+    let mut parent: Vec<usize> = (0..2 * m).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let union = |p: &mut Vec<usize>, a: usize, b: usize| {
+        let (ra, rb) = (root(p, a), root(p, b));
+        if ra != rb {
+            p[ra] = rb;
+        }
+    };
+    let nearest = |x: C, ys: &mut dyn Iterator<Item = C>| {
+        ys.enumerate()
+            .map(|(k, y)| (distance(x, y, floor), k))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(0, |(_, k)| k)
+    };
+    for (a, &t) in lt.iter().enumerate() {
+        let b = nearest(pv[t], &mut lj.iter().map(|&j| nv[j]));
+        union(&mut parent, a, m + b);
+    }
+    for (b, &j) in lj.iter().enumerate() {
+        let a = nearest(nv[j], &mut lt.iter().map(|&t| pv[t]));
+        union(&mut parent, m + b, a);
+    }
+    let mut groups: std::collections::BTreeMap<usize, (Vec<usize>, Vec<usize>)> =
+        std::collections::BTreeMap::new();
+    for (a, &t) in lt.iter().enumerate() {
+        let r = root(&mut parent, a);
+        groups.entry(r).or_default().0.push(t);
+    }
+    for (b, &j) in lj.iter().enumerate() {
+        let r = root(&mut parent, m + b);
+        groups.entry(r).or_default().1.push(j);
+    }
+    let mut out = Vec::new();
+    let mut rest = (Vec::new(), Vec::new());
+    for (_, (ts, js)) in groups {
+        if ts.len() == js.len() {
+            out.push((ts, js));
+        } else {
+            rest.0.extend(ts);
+            rest.1.extend(js);
+        }
+    }
+    if !rest.0.is_empty() {
+        out.push(rest);
+    }
+    out
 }
 
 /// Index of the eigenvalue of (`nv`, `nvec`) that best continues (a, la).
@@ -228,6 +316,28 @@ mod tests {
         let r = hungarian(&c, 3);
         let total: f64 = r.iter().enumerate().map(|(i, &j)| c[i * 3 + j]).sum();
         assert_eq!(total, 5.0);
+    }
+
+    #[test]
+    fn mac_equals_the_plain_sum() {
+        for n in 0..11 {
+            let a: Vec<C> = (0..n)
+                .map(|i| (0.3 * i as f64 - 1.0, 0.7 - 0.2 * i as f64))
+                .collect();
+            let b: Vec<C> = (0..n)
+                .map(|i| (1.0 / (i as f64 + 1.0), (i as f64).sin()))
+                .collect();
+            let (mut re, mut im) = (0.0, 0.0);
+            for (x, y) in a.iter().zip(&b) {
+                re += x.0 * y.0 + x.1 * y.1;
+                im += x.0 * y.1 - x.1 * y.0;
+            }
+            let want = re * re + im * im;
+            assert!(
+                (mac(&a, &b) - want).abs() <= 1e-12 * want.max(1.0),
+                "n = {n}"
+            );
+        }
     }
 
     #[test]

@@ -2,8 +2,9 @@
 //! (32 analysed states: trim, linearize, eigen, tracking per point, plus the onset bisection of
 //! the closed loop), and 200-point clamped sweeps of a synthetic 100-mode, 4-lag Roger model
 //! ([`flexair_core::synthetic::aircraft_toml`]: 13 rigid + 200 modal + 404 lag + 2 subsystem
-//! states, 606 analysed when clamped) on one thread and on all cores, and (criterion) a
-//! 50-point sweep of it.
+//! states, 606 analysed when clamped) on one thread and on all cores, each with the dense and
+//! with the decoupled eigensolver (`flutter::decouple`), and (criterion) a 50-point sweep of
+//! it and one eigendecomposition of its 606 x 606 matrix at 100 m/s, dense and decoupled.
 //!
 //! `cargo bench -p flexair-core --bench flutter`; the first lines printed are single timed runs.
 //!
@@ -12,7 +13,7 @@
 //! of the transport and of a 4-mode synthetic model, and skips the timed runs.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use flexair_core::flutter::{self, FlutterOptions, SweepParameter};
+use flexair_core::flutter::{self, Eigensolver, FlutterOptions, SweepParameter};
 use flexair_core::spec::load::Format;
 use flexair_core::{LoadedAircraft, load_aircraft_str};
 use std::hint::black_box;
@@ -94,14 +95,21 @@ fn bench(c: &mut Criterion) {
             "transport 200 points free-free, closed loop (onset bisection), all cores",
             || flutter::sweep(&closed, &p, &v_transport, &free).unwrap(),
         );
-        once(
-            "synthetic 100 modes x 4 lags, 200 points clamped, 1 thread",
-            || flutter::sweep(&syn, &p, &v_syn, &clamped1).unwrap(),
-        );
-        once(
-            "synthetic 100 modes x 4 lags, 200 points clamped, all cores",
-            || flutter::sweep(&syn, &p, &v_syn, &clamped).unwrap(),
-        );
+        for (name, solver) in [
+            ("dense", Eigensolver::Dense),
+            ("decoupled", Eigensolver::Decoupled),
+        ] {
+            for (threads, opts) in [("1 thread", &clamped1), ("all cores", &clamped)] {
+                let o = FlutterOptions {
+                    eigensolver: solver,
+                    ..opts.clone()
+                };
+                once(
+                    &format!("synthetic 100 modes x 4 lags, 200 points clamped, {threads}, {name}"),
+                    || flutter::sweep(&syn, &p, &v_syn, &o).unwrap(),
+                );
+            }
+        }
     }
     let mut g = c.benchmark_group("flutter");
     g.sample_size(10);
@@ -113,6 +121,16 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("synthetic_100modes_4lags_50pt_clamped", |b| {
         b.iter(|| black_box(flutter::sweep(&syn, &p, &v_syn50, &clamped).unwrap()))
+    });
+    // One decomposition of the analysed matrix (606 x 606 at 100 modes), cold start.
+    let sys = flutter::point_system(&syn.model, 100.0, &clamped1, None).unwrap();
+    g.bench_function("synthetic_100modes_eigen_dense", |b| {
+        b.iter(|| black_box(flexair_core::linearize::eigen(&sys.a, sys.n()).unwrap()))
+    });
+    g.bench_function("synthetic_100modes_eigen_decoupled", |b| {
+        b.iter(|| {
+            black_box(flutter::decouple::eigen(&sys.a, sys.n(), &sys.lag, None).unwrap());
+        })
     });
     g.finish();
 }

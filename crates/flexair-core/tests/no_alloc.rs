@@ -3,15 +3,21 @@
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
-// SAFETY: forwards to the system allocator; only counts calls.
+thread_local! {
+    // Per thread: the test harness's own thread allocates while a test runs (when another
+    // test finishes, for its report), which a process-wide count would charge to the stepper.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; only counts calls (a const-initialised thread
+// local does not allocate; during thread teardown the count is skipped).
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -24,19 +30,21 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// The counter is process-wide: the tests take turns.
+/// The tests also take turns, so that one's setup does not run beside the other's count.
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// Allocations made by `f`.
+/// Allocations made by `f` on this thread (the stepper runs on the calling thread).
 fn allocations(mut f: impl FnMut()) -> usize {
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = ALLOCS.with(Cell::get);
     f();
-    ALLOCS.load(Ordering::Relaxed) - before
+    ALLOCS.with(Cell::get) - before
 }
 
 #[test]
 fn stepping_and_evaluation_do_not_allocate() {
     let _turn = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+    // The counter sees an allocation on this thread.
+    assert_eq!(allocations(|| drop(std::hint::black_box(vec![0u8; 16]))), 1);
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
     let path = std::path::Path::new(root).join("aircraft/transport.toml");
     let path = if path.exists() {

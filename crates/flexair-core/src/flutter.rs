@@ -697,27 +697,40 @@ fn evaluate(
     })
 }
 
-/// The last two decouplings along a sweep (airspeed, solution), extrapolated linearly to the
-/// next airspeed as the start of its iterations.
+/// The last decouplings along a sweep (airspeed, solution), extrapolated (quadratically, from
+/// the last three) to the next airspeed as the start of its iterations.
 #[derive(Default, Clone)]
 struct WarmStart {
-    prev: Option<(f64, decouple::Warm)>,
-    last: Option<(f64, decouple::Warm)>,
+    history: Vec<(f64, decouple::Warm)>,
 }
+
+/// Points kept for the extrapolation of [`WarmStart`].
+const WARM_POINTS: usize = 3;
 
 impl WarmStart {
     fn guess(&self, v: f64) -> Option<decouple::Warm> {
-        match (&self.prev, &self.last) {
-            (Some((v0, w0)), Some((v1, w1))) if v1 != v0 => {
-                Some(decouple::Warm::extrapolate(w0, w1, (v - v1) / (v1 - v0)))
-            }
-            (_, Some((_, w1))) => Some(w1.clone()),
-            _ => None,
+        let (last, _) = self.history.last()?;
+        let pts: Vec<(f64, &decouple::Warm)> = self.history.iter().map(|(p, w)| (*p, w)).collect();
+        // Extrapolate at most two spacings ahead; further (a thread's next chunk), the last
+        // solution itself is the better start.
+        let spacing = pts
+            .len()
+            .checked_sub(2)
+            .map_or(f64::INFINITY, |k| last - pts[k].0);
+        if v - last > 2.0 * spacing {
+            return Some(pts[pts.len() - 1].1.clone());
         }
+        Some(decouple::Warm::extrapolate(&pts, v))
     }
     fn push(&mut self, v: f64, w: decouple::Warm) {
-        self.prev = self.last.take();
-        self.last = Some((v, w));
+        // A repeated or backward value (bisection, a new chunk) restarts the history.
+        if self.history.last().is_some_and(|(p, _)| !(v > *p)) {
+            self.history.clear();
+        }
+        if self.history.len() == WARM_POINTS {
+            self.history.remove(0);
+        }
+        self.history.push((v, w));
     }
 }
 

@@ -40,7 +40,7 @@
 //! dense decomposition. A warm start ([`Warm`], the solution at a nearby flight condition)
 //! saves iterations along a sweep.
 
-use super::track::{C, normalized};
+use super::track::C;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::{Mat, MatRef};
 
@@ -101,33 +101,43 @@ pub struct Warm {
 }
 
 impl Warm {
-    /// Linear extrapolation `last + t (last - prev)` of two solutions (t = (p - p_last) /
-    /// (p_last - p_prev) for sweep parameter values p); `last` where the shapes differ.
-    pub fn extrapolate(prev: &Warm, last: &Warm, t: f64) -> Warm {
-        let same = prev.xt.shape() == last.xt.shape()
-            && prev.z.len() == last.z.len()
-            && prev
-                .z
-                .iter()
-                .zip(&last.z)
-                .all(|(a, b)| a.shape() == b.shape());
-        if !same || !t.is_finite() {
+    /// Polynomial (Lagrange) extrapolation to the parameter value `p` of the solutions at
+    /// distinct values `points` (the last one nearest `p`); the last solution alone where the
+    /// shapes differ or the values repeat.
+    pub fn extrapolate(points: &[(f64, &Warm)], p: f64) -> Warm {
+        let Some(&(_, last)) = points.last() else {
+            panic!("extrapolate needs at least one point");
+        };
+        let same = points.iter().all(|(_, w)| {
+            w.xt.shape() == last.xt.shape()
+                && w.z.len() == last.z.len()
+                && w.z.iter().zip(&last.z).all(|(a, b)| a.shape() == b.shape())
+        });
+        let weights: Vec<f64> = (0..points.len())
+            .map(|i| {
+                (0..points.len())
+                    .filter(|&j| j != i)
+                    .map(|j| (p - points[j].0) / (points[i].0 - points[j].0))
+                    .product()
+            })
+            .collect();
+        if !same || points.len() < 2 || weights.iter().any(|w| !w.is_finite()) {
             return last.clone();
         }
-        let lin = |a: &Mat<f64>, b: &Mat<f64>| {
-            Mat::<f64>::from_fn(b.nrows(), b.ncols(), |i, j| {
-                b[(i, j)] + t * (b[(i, j)] - a[(i, j)])
+        let comb = |get: &dyn Fn(&Warm) -> &Mat<f64>| {
+            let shape = get(last);
+            Mat::<f64>::from_fn(shape.nrows(), shape.ncols(), |i, j| {
+                points
+                    .iter()
+                    .zip(&weights)
+                    .map(|((_, w), c)| c * get(w)[(i, j)])
+                    .sum()
             })
         };
         Warm {
-            xt: lin(&prev.xt, &last.xt),
-            z: prev.z.iter().zip(&last.z).map(|(a, b)| lin(a, b)).collect(),
-            yh: prev
-                .yh
-                .iter()
-                .zip(&last.yh)
-                .map(|(a, b)| lin(a, b))
-                .collect(),
+            xt: comb(&|w| &w.xt),
+            z: (0..last.z.len()).map(|g| comb(&|w| &w.z[g])).collect(),
+            yh: (0..last.yh.len()).map(|g| comb(&|w| &w.yh[g])).collect(),
         }
     }
 }
@@ -142,6 +152,20 @@ struct Partition {
     group_of: Vec<usize>,
     /// Diagonal d_i of each lag position.
     d: Vec<f64>,
+    /// Per analysed state: (is a lag state, position in `lag` or `rest`).
+    place: Vec<(bool, usize)>,
+}
+
+/// Unit vector in the analysed order from its entries by (block, position) (`Partition::place`).
+fn assemble(place: &[(bool, usize)], entry: impl Fn(bool, usize) -> C) -> Vec<C> {
+    let mut v: Vec<C> = place.iter().map(|&(l, i)| entry(l, i)).collect();
+    let norm = v.iter().map(|c| c.0 * c.0 + c.1 * c.1).sum::<f64>().sqrt();
+    if norm > 0.0 {
+        for c in &mut v {
+            *c = (c.0 / norm, c.1 / norm);
+        }
+    }
+    v
 }
 
 fn partition(a: &[f64], n: usize, lag_candidates: &[usize]) -> Result<Partition, Fallback> {
@@ -186,12 +210,20 @@ fn partition(a: &[f64], n: usize, lag_candidates: &[usize]) -> Result<Partition,
             group_of[p] = gi;
         }
     }
+    let mut place = vec![(false, 0); n];
+    for (k, &i) in rest.iter().enumerate() {
+        place[i] = (false, k);
+    }
+    for (k, &i) in lag.iter().enumerate() {
+        place[i] = (true, k);
+    }
     Ok(Partition {
         rest,
         lag,
         groups,
         group_of,
         d,
+        place,
     })
 }
 
@@ -213,26 +245,54 @@ fn change(new: MatRef<'_, f64>, old: MatRef<'_, f64>) -> f64 {
     diff / scale
 }
 
-/// Outcome of one fixed-point iteration check.
-enum Progress {
-    Converged,
-    Continue,
+/// Convergence monitor of a fixed-point iteration. The iteration contracts linearly: with
+/// theta = change_k / change_(k-1) < 1/2, the error left in iterate k is about
+/// change_k theta / (1 - theta) (as for simplified Newton iterations, Hairer and Wanner,
+/// Solving ODEs II, section IV.8), so the iteration stops when that estimate, or the change
+/// itself, is at most [`TOLERANCE`].
+struct Monitor {
+    step: u8,
+    iterations: usize,
+    best: f64,
+    prev: f64,
 }
 
-fn progress(step: u8, it: usize, ch: f64, best: &mut f64) -> Result<Progress, Fallback> {
-    if ch <= TOLERANCE {
-        return Ok(Progress::Converged);
-    }
-    *best = best.min(ch);
-    // Diverging (or stuck far from a solution): leave it to the dense decomposition.
-    if !ch.is_finite() || it >= MAX_ITERATIONS || (it > 4 && ch > 1e3 * *best) {
-        return Err(Fallback::NoConvergence {
+impl Monitor {
+    fn new(step: u8) -> Self {
+        Self {
             step,
-            iterations: it,
-            change: ch,
-        });
+            iterations: 0,
+            best: f64::INFINITY,
+            prev: f64::INFINITY,
+        }
     }
-    Ok(Progress::Continue)
+    /// Record the change of one more iteration: converged, or go on.
+    fn converged(&mut self, ch: f64) -> Result<bool, Fallback> {
+        self.iterations += 1;
+        // The rate needs two changes (the first one, from the start, has no predecessor).
+        let theta = if self.iterations > 1 {
+            ch / self.prev
+        } else {
+            f64::INFINITY
+        };
+        self.prev = ch;
+        if ch <= TOLERANCE || (theta < 0.5 && ch * theta / (1.0 - theta) <= TOLERANCE) {
+            return Ok(true);
+        }
+        self.best = self.best.min(ch);
+        // Diverging (or stuck far from a solution): leave it to the dense decomposition.
+        if !ch.is_finite()
+            || self.iterations >= MAX_ITERATIONS
+            || (self.iterations > 4 && ch > 1e3 * self.best)
+        {
+            return Err(Fallback::NoConvergence {
+                step: self.step,
+                iterations: self.iterations,
+                change: ch,
+            });
+        }
+        Ok(false)
+    }
 }
 
 /// Eigenvalues and unit right eigenvectors of the row-major `n` x `n` matrix `a` whose states
@@ -288,9 +348,8 @@ pub fn eigen(
     // Step 1: X (stored transposed, rest x lag).
     let mut xt = warm.map_or_else(|| Mat::<f64>::zeros(n0, nl), |w| w.xt.clone());
     let mut lus: Vec<PartialPivLu<f64>> = Vec::with_capacity(ng);
-    let mut best = f64::INFINITY;
+    let mut mon = Monitor::new(1);
     let r = loop {
-        stats.level1 += 1;
         let mut r = r_of(&xt);
         lus.clear();
         let mut next = Mat::<f64>::zeros(n0, nl);
@@ -314,7 +373,8 @@ pub fn eigen(
         }
         let ch = change(next.as_ref(), xt.as_ref());
         xt = next;
-        if let Progress::Converged = progress(1, stats.level1, ch, &mut best)? {
+        if mon.converged(ch)? {
+            stats.level1 = mon.iterations;
             break r_of(&xt);
         }
     };
@@ -331,15 +391,14 @@ pub fn eigen(
         let xre = xt.transpose() * &wre;
         let xim = xt.transpose() * &wim;
         for k in 0..n0 {
-            let mut v = vec![(0.0, 0.0); n];
-            for (i, &ri) in rest.iter().enumerate() {
-                v[ri] = (wre[(i, k)], wim[(i, k)]);
-            }
-            for (i, &li) in lag.iter().enumerate() {
-                v[li] = (xre[(i, k)], xim[(i, k)]);
-            }
             vals.push((s[k].re, s[k].im));
-            vecs.push(normalized(&v));
+            vecs.push(assemble(&p.place, |lag, i| {
+                if lag {
+                    (xre[(i, k)], xim[(i, k)])
+                } else {
+                    (wre[(i, k)], wim[(i, k)])
+                }
+            }));
         }
     }
 
@@ -359,8 +418,7 @@ pub fn eigen(
             },
             |w| w.z[gi].clone(),
         );
-        let mut its = 0;
-        let mut best = f64::INFINITY;
+        let mut mon = Monitor::new(2);
         let mut converged = false;
         let (pz, delta) = loop {
             let pz = &vmat * &z;
@@ -372,7 +430,6 @@ pub fn eigen(
                 // Products of the final Z.
                 break (pz, delta);
             }
-            its += 1;
             let zd = &z * &delta;
             let mut next = z.clone();
             for i in 0..nl {
@@ -386,16 +443,14 @@ pub fn eigen(
             }
             let ch = change(next.as_ref(), z.as_ref());
             z = next;
-            converged = matches!(progress(2, its, ch, &mut best)?, Progress::Converged);
+            converged = mon.converged(ch)?;
         };
-        stats.level2.push(its);
+        stats.level2.push(mon.iterations);
 
         // Step 3: Yh_g with (R - d_g I) Yh = Yh Delta - A0L Z_g (A0L Z_g = P in nz_rows).
         let mut yh = warm.map_or_else(|| Mat::<f64>::zeros(n0, mg), |w| w.yh[gi].clone());
-        let mut its3 = 0;
-        let mut best3 = f64::INFINITY;
+        let mut mon = Monitor::new(3);
         loop {
-            its3 += 1;
             let mut rhs = &yh * &delta;
             for (k, &row) in nz_rows.iter().enumerate() {
                 for c in 0..mg {
@@ -405,11 +460,11 @@ pub fn eigen(
             let next = lus[gi].solve(&rhs);
             let ch = change(next.as_ref(), yh.as_ref());
             yh = next;
-            if let Progress::Converged = progress(3, its3, ch, &mut best3)? {
+            if mon.converged(ch)? {
                 break;
             }
         }
-        stats.vectors.push(its3);
+        stats.vectors.push(mon.iterations);
 
         // Lag roots of the group: Lambda_g = d_g I + Delta_g.
         let mut lam = delta;
@@ -426,15 +481,14 @@ pub fn eigen(
         let (tre, tim) = (&yh * &wre, &yh * &wim);
         let (lre, lim) = (&mlag * &wre, &mlag * &wim);
         for k in 0..mg {
-            let mut v = vec![(0.0, 0.0); n];
-            for (i, &ri) in rest.iter().enumerate() {
-                v[ri] = (tre[(i, k)], tim[(i, k)]);
-            }
-            for (i, &li) in lag.iter().enumerate() {
-                v[li] = (lre[(i, k)], lim[(i, k)]);
-            }
             vals.push((s[k].re, s[k].im));
-            vecs.push(normalized(&v));
+            vecs.push(assemble(&p.place, |lag, i| {
+                if lag {
+                    (lre[(i, k)], lim[(i, k)])
+                } else {
+                    (tre[(i, k)], tim[(i, k)])
+                }
+            }));
         }
         zs.push(z);
         yhs.push(yh);
@@ -593,7 +647,12 @@ mod tests {
         let (cold_vals, _, _, cold) = eigen(&a2, n, &lag, None).unwrap();
         let (vals, vecs, _, warm) = eigen(&a2, n, &lag, Some(&w1)).unwrap();
         check(&a2, n, &vals, &vecs, 1e-8);
-        assert!(warm.level1 < cold.level1, "{warm:?} vs {cold:?}");
+        let total =
+            |s: &Stats| s.level1 + s.level2.iter().sum::<usize>() + s.vectors.iter().sum::<usize>();
+        assert!(
+            warm.level1 <= cold.level1 && total(&warm) < total(&cold),
+            "{warm:?} vs {cold:?}"
+        );
         for (x, y) in vals.iter().zip(&cold_vals) {
             assert!((x.0 - y.0).hypot(x.1 - y.1) <= 1e-9 * x.0.hypot(x.1).max(1.0));
         }

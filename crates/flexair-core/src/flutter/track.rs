@@ -95,9 +95,17 @@ pub fn assign(pv: &[C], pvec: &[Vec<C>], nv: &[C], nvec: &[Vec<C>]) -> Vec<usize
     let k = CANDIDATES.min(n);
     let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(n * k);
     let mut dist: Vec<(f64, usize)> = Vec::with_capacity(n);
+    // Candidates by the squared relative distance (same order as `distance`, no square roots
+    // in the n^2 loop).
+    let pabs: Vec<f64> = pv.iter().map(|&v| abs(v)).collect();
+    let nabs: Vec<f64> = nv.iter().map(|&v| abs(v)).collect();
     for t in 0..n {
         dist.clear();
-        dist.extend((0..n).map(|j| (distance(pv[t], nv[j], floor), j)));
+        dist.extend((0..n).map(|j| {
+            let (dr, di) = (pv[t].0 - nv[j].0, pv[t].1 - nv[j].1);
+            let s = pabs[t].max(nabs[j]).max(floor);
+            ((dr * dr + di * di) / (s * s), j)
+        }));
         if k < n {
             dist.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
         }

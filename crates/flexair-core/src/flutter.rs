@@ -88,7 +88,8 @@ pub struct FlutterOptions {
     pub tolerance: f64,
     /// Trim settings (free-free).
     pub trim: TrimSettings,
-    /// Worker threads for the linearizations (0: all available cores).
+    /// Worker threads for the linearizations and eigendecompositions (0: all available
+    /// cores). The calling thread tracks the previous batch of points meanwhile.
     pub threads: usize,
     /// Eigensolver of the analysed matrices (default [`Eigensolver::Auto`]).
     pub eigensolver: Eigensolver,
@@ -764,7 +765,7 @@ fn par_map<T: Sync, S: Send, R: Send>(
 }
 
 /// Sweep points per thread in one batch of [`sweep`] (consecutive points share warm starts).
-const POINTS_PER_THREAD: usize = 8;
+const POINTS_PER_THREAD: usize = 6;
 
 /// Labels of all eigenvalues at the first point (module docs).
 fn labels(model: &Model, ev: &Evaluated) -> Result<Vec<String>, Error> {
@@ -1033,11 +1034,11 @@ pub fn sweep(
     let mut prev_trim: Option<OperatingPoint> = None;
     let batch = threads.max(1) * POINTS_PER_THREAD;
     let mut warm: Vec<WarmStart> = vec![WarmStart::default(); threads.max(1)];
-    let mut idx = 0;
-    while idx < np {
-        let end = (idx + batch).min(np);
-        let items: Vec<usize> = (idx..end).collect();
-        let evs = par_map(&items, &mut warm, |&i, warm: &mut WarmStart| {
+    // Batches of consecutive points are evaluated in parallel; while the workers evaluate
+    // batch b + 1, this thread tracks batch b.
+    let eval_batch = |range: std::ops::Range<usize>, warm: &mut Vec<WarmStart>| {
+        let items: Vec<usize> = range.collect();
+        let evs = par_map(&items, warm, |&i, warm: &mut WarmStart| {
             let (m, v, st) = &states[i];
             evaluate(m, *v, st.clone(), opts, warm)
         });
@@ -1047,69 +1048,88 @@ pub fn sweep(
         if last > 0 && items.len() > items.len().div_ceil(warm.len()) * last {
             warm[0] = warm[last].clone();
         }
-        for (k, ev) in evs.into_iter().enumerate() {
-            let i = idx + k;
-            let mut ev = ev?;
-            count.add(ev.decoupled);
-            let (ref m, v, _) = states[i];
-            points.push(point(values[i], v));
-            if i == 0 {
-                let n = ev.vals.len();
-                label = labels(m, &ev)?;
-                if !m.control_laws.is_empty() {
-                    label = closed_loop_labels(&fam, values[0], &ev, label)?;
+        evs
+    };
+    let mut idx = 0;
+    let mut pending = Some(eval_batch(0..batch.min(np), &mut warm));
+    while let Some(evs) = pending.take() {
+        let end = idx + evs.len();
+        let next = end..(end + batch).min(np);
+        let (next_evs, tracked) = std::thread::scope(|s| {
+            let worker = (!next.is_empty()).then(|| s.spawn(|| eval_batch(next, &mut warm)));
+            let tracked = (|| -> Result<(), Error> {
+                for (k, ev) in evs.into_iter().enumerate() {
+                    let i = idx + k;
+                    let mut ev = ev?;
+                    count.add(ev.decoupled);
+                    let (ref m, v, _) = states[i];
+                    points.push(point(values[i], v));
+                    if i == 0 {
+                        let n = ev.vals.len();
+                        label = labels(m, &ev)?;
+                        if !m.control_laws.is_empty() {
+                            let open = std::mem::take(&mut label);
+                            label = closed_loop_labels(&fam, values[0], &ev, open)?;
+                        }
+                        state_names = ev.sys.states().names();
+                        tracks = ev.vals.iter().map(|&l| vec![l]).collect();
+                        crossing = vec![None; n];
+                        start_growing = ev.vals.iter().map(|&l| growing(l)).collect();
+                        cur_vecs = ev.vecs;
+                        prev_trim = ev.sys.state.trim.clone();
+                        continue;
+                    }
+                    if ev.vals.len() != tracks.len() {
+                        return Err(Error::invalid(
+                            "sweep",
+                            format!(
+                                "the number of states changed along the sweep ({} -> {})",
+                                tracks.len(),
+                                ev.vals.len()
+                            ),
+                        ));
+                    }
+                    let prev_vals: Vec<C> = tracks.iter().map(|t| t[t.len() - 1]).collect();
+                    let perm = track::assign(&prev_vals, &cur_vecs, &ev.vals, &ev.vecs);
+                    let mut new_vecs = Vec::with_capacity(perm.len());
+                    for (t, &j) in perm.iter().enumerate() {
+                        let val = ev.vals[j];
+                        if crossing[t].is_none()
+                            && !start_growing[t]
+                            && growing(val)
+                            && !growing(prev_vals[t])
+                            && !not_searched(&label[t])
+                        {
+                            crossing[t] = Some((
+                                End {
+                                    p: values[i - 1],
+                                    val: prev_vals[t],
+                                    vec: cur_vecs[t].clone(),
+                                    trim: prev_trim.clone(),
+                                },
+                                End {
+                                    p: values[i],
+                                    val,
+                                    vec: ev.vecs[j].clone(),
+                                    trim: None,
+                                },
+                            ));
+                        }
+                        tracks[t].push(val);
+                        // perm is a permutation: each vector moves to exactly one track.
+                        new_vecs.push(std::mem::take(&mut ev.vecs[j]));
+                    }
+                    cur_vecs = new_vecs;
+                    prev_trim = ev.sys.state.trim.clone();
                 }
-                state_names = ev.sys.states().names();
-                tracks = ev.vals.iter().map(|&l| vec![l]).collect();
-                crossing = vec![None; n];
-                start_growing = ev.vals.iter().map(|&l| growing(l)).collect();
-                cur_vecs = ev.vecs;
-                prev_trim = ev.sys.state.trim.clone();
-                continue;
-            }
-            if ev.vals.len() != tracks.len() {
-                return Err(Error::invalid(
-                    "sweep",
-                    format!(
-                        "the number of states changed along the sweep ({} -> {})",
-                        tracks.len(),
-                        ev.vals.len()
-                    ),
-                ));
-            }
-            let prev_vals: Vec<C> = tracks.iter().map(|t| t[t.len() - 1]).collect();
-            let perm = track::assign(&prev_vals, &cur_vecs, &ev.vals, &ev.vecs);
-            let mut new_vecs = Vec::with_capacity(perm.len());
-            for (t, &j) in perm.iter().enumerate() {
-                let val = ev.vals[j];
-                if crossing[t].is_none()
-                    && !start_growing[t]
-                    && growing(val)
-                    && !growing(prev_vals[t])
-                    && !not_searched(&label[t])
-                {
-                    crossing[t] = Some((
-                        End {
-                            p: values[i - 1],
-                            val: prev_vals[t],
-                            vec: cur_vecs[t].clone(),
-                            trim: prev_trim.clone(),
-                        },
-                        End {
-                            p: values[i],
-                            val,
-                            vec: ev.vecs[j].clone(),
-                            trim: None,
-                        },
-                    ));
-                }
-                tracks[t].push(val);
-                // perm is a permutation: each vector moves to exactly one track.
-                new_vecs.push(std::mem::take(&mut ev.vecs[j]));
-            }
-            cur_vecs = new_vecs;
-            prev_trim = ev.sys.state.trim.clone();
-        }
+                Ok(())
+            })();
+            let next_evs =
+                worker.map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            (next_evs, tracked)
+        });
+        tracked?;
+        pending = next_evs;
         idx = end;
     }
     drop(cur_vecs);

@@ -252,19 +252,23 @@ pub fn hungarian(c: &[f64], m: usize) -> Vec<usize> {
     let mut v = vec![0.0; m + 1];
     let mut p = vec![0usize; m + 1];
     let mut way = vec![0usize; m + 1];
+    let mut minv = vec![inf; m + 1];
+    let mut used = vec![false; m + 1];
     for i in 1..=m {
         p[0] = i;
         let mut j0 = 0usize;
-        let mut minv = vec![inf; m + 1];
-        let mut used = vec![false; m + 1];
+        minv.fill(inf);
+        used.fill(false);
         loop {
             used[j0] = true;
             let i0 = p[j0];
+            let row = &c[(i0 - 1) * m..i0 * m];
+            let ui0 = u[i0];
             let mut delta = inf;
             let mut j1 = 0usize;
             for j in 1..=m {
                 if !used[j] {
-                    let cur = c[(i0 - 1) * m + (j - 1)] - u[i0] - v[j];
+                    let cur = row[j - 1] - ui0 - v[j];
                     if cur < minv[j] {
                         minv[j] = cur;
                         way[j] = j0;
@@ -324,6 +328,49 @@ mod tests {
         let r = hungarian(&c, 3);
         let total: f64 = r.iter().enumerate().map(|(i, &j)| c[i * 3 + j]).sum();
         assert_eq!(total, 5.0);
+    }
+
+    #[test]
+    fn hungarian_equals_brute_force() {
+        fn best(c: &[f64], m: usize, row: usize, used: &mut Vec<bool>) -> f64 {
+            if row == m {
+                return 0.0;
+            }
+            let mut b = f64::INFINITY;
+            for j in 0..m {
+                if !used[j] {
+                    used[j] = true;
+                    b = b.min(c[row * m + j] + best(c, m, row + 1, used));
+                    used[j] = false;
+                }
+            }
+            b
+        }
+        let mut state = 12345u64;
+        for m in 1..=6 {
+            for _ in 0..20 {
+                let c: Vec<f64> = (0..m * m)
+                    .map(|_| {
+                        state = state
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
+                        (state >> 40) as f64 / (1u64 << 24) as f64
+                    })
+                    .collect();
+                let h = hungarian(&c, m);
+                let mut seen = vec![false; m];
+                for &j in &h {
+                    assert!(!seen[j], "not a permutation: {h:?}");
+                    seen[j] = true;
+                }
+                let total: f64 = h.iter().enumerate().map(|(i, &j)| c[i * m + j]).sum();
+                let want = best(&c, m, 0, &mut vec![false; m]);
+                assert!(
+                    (total - want).abs() < 1e-12,
+                    "m {m}: {total} vs optimum {want}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -54,6 +54,8 @@ pub const GROUP_TOLERANCE: f64 = 1e-6;
 /// Why the decoupled route was not taken (the caller uses the dense decomposition).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Fallback {
+    /// The matrix is not `n` x `n`, or a lag position is out of range.
+    Shape,
     /// No lag states, or no other states.
     NoLagStates,
     /// A lag state reads another lag state (entry of the lag block off its diagonal).
@@ -169,11 +171,12 @@ fn assemble(place: &[(bool, usize)], entry: impl Fn(bool, usize) -> C) -> Vec<C>
 }
 
 fn partition(a: &[f64], n: usize, lag_candidates: &[usize]) -> Result<Partition, Fallback> {
+    if a.len() != n * n || lag_candidates.iter().any(|&i| i >= n) {
+        return Err(Fallback::Shape);
+    }
     let mut is_lag = vec![false; n];
     for &i in lag_candidates {
-        if i < n {
-            is_lag[i] = true;
-        }
+        is_lag[i] = true;
     }
     let lag: Vec<usize> = (0..n).filter(|&i| is_lag[i]).collect();
     let rest: Vec<usize> = (0..n).filter(|&i| !is_lag[i]).collect();
@@ -686,9 +689,12 @@ mod tests {
             eigen(&a, n, &lag, None).unwrap_err(),
             Fallback::NoConvergence { step: 1, .. }
         ));
+        let a2 = [d, 1.0, 1.0, d];
+        assert_eq!(eigen(&a2, 3, &[1], None).unwrap_err(), Fallback::Shape);
+        assert_eq!(eigen(&a2, 2, &[2], None).unwrap_err(), Fallback::Shape);
         // Every state a lag state: nothing to split off.
         assert_eq!(
-            eigen(&a, 2, &[0, 1], None).unwrap_err(),
+            eigen(&a2, 2, &[0, 1], None).unwrap_err(),
             Fallback::NoLagStates
         );
     }

@@ -1040,7 +1040,21 @@ pub fn sweep(
         let items: Vec<usize> = range.collect();
         let evs = par_map(&items, warm, |&i, warm: &mut WarmStart| {
             let (m, v, st) = &states[i];
-            evaluate(m, *v, st.clone(), opts, warm)
+            let mut ev = evaluate(m, *v, st.clone(), opts, warm)?;
+            if i > 0 {
+                // Past the first point the tracking needs the eigenpairs and the trim only:
+                // free the matrices (about 6 MB per point at 606 states) while the batch waits.
+                for mat in [
+                    &mut ev.sys.a,
+                    &mut ev.sys.lin.a,
+                    &mut ev.sys.lin.b,
+                    &mut ev.sys.lin.c,
+                    &mut ev.sys.lin.d,
+                ] {
+                    *mat = Vec::new();
+                }
+            }
+            Ok(ev)
         });
         // The first thread of the next batch starts where the last chunk of this one ended;
         // the others continue from their own last point.

@@ -230,6 +230,69 @@ fn partition(a: &[f64], n: usize, lag_candidates: &[usize]) -> Result<Partition,
     })
 }
 
+/// Eigenvalues and real eigenvector matrix of a real square matrix (faer `evd_real`, default
+/// parameters). A complex pair (a + ib, a - ib) occupies two consecutive columns (u, v): the
+/// vector of a + ib is u + iv, that of a - ib is u - iv. Real products with this matrix cost
+/// half the complex ones.
+fn real_eigen(m: &Mat<f64>) -> Result<(Vec<C>, Mat<f64>), Fallback> {
+    use faer::diag::Diag;
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::evd::{ComputeEigenvectors, EvdParams, evd_real, evd_scratch};
+    let n = m.nrows();
+    let spec = faer::Spec::<EvdParams, f64>::default();
+    let mut u = Mat::<f64>::zeros(n, n);
+    let mut s_re = Diag::<f64>::zeros(n);
+    let mut s_im = Diag::<f64>::zeros(n);
+    let mut buf = MemBuffer::new(evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::Yes,
+        faer::Par::Seq,
+        spec,
+    ));
+    evd_real(
+        m.as_ref(),
+        s_re.as_mut(),
+        s_im.as_mut(),
+        None,
+        Some(u.as_mut()),
+        faer::Par::Seq,
+        MemStack::new(&mut buf),
+        spec,
+    )
+    .map_err(|_| Fallback::BlockEigen)?;
+    let vals: Vec<C> = (0..n).map(|k| (s_re[k], s_im[k])).collect();
+    // A pair is stored first with Im > 0; check the layout rather than trust it.
+    let mut k = 0;
+    while k < n {
+        if vals[k].1 != 0.0 {
+            if k + 1 >= n || vals[k].1 <= 0.0 || vals[k + 1] != (vals[k].0, -vals[k].1) {
+                return Err(Fallback::BlockEigen);
+            }
+            k += 2;
+        } else {
+            k += 1;
+        }
+    }
+    if vals.iter().any(|v| !(v.0.is_finite() && v.1.is_finite())) {
+        return Err(Fallback::BlockEigen);
+    }
+    Ok((vals, u))
+}
+
+/// Entry i of eigenvector k from a product `p` = (matrix) x (real eigenvector matrix of
+/// [`real_eigen`], eigenvalues `s`).
+#[inline]
+fn complex_entry(p: &Mat<f64>, s: &[C], i: usize, k: usize) -> C {
+    if s[k].1 == 0.0 {
+        (p[(i, k)], 0.0)
+    } else if s[k].1 > 0.0 {
+        (p[(i, k)], p[(i, k + 1)])
+    } else {
+        (p[(i, k - 1)], -p[(i, k)])
+    }
+}
+
 /// Relative change between iterates: max |new - old| / max(1, max |new|); infinite when an
 /// entry is not finite (a singular solve; `f64::max` would skip a NaN).
 fn change(new: MatRef<'_, f64>, old: MatRef<'_, f64>) -> f64 {
@@ -383,23 +446,18 @@ pub fn eigen(
     };
 
     // Roots of R and their vectors [w; X w].
-    let er = r.eigen().map_err(|_| Fallback::BlockEigen)?;
     let mut vals: Vec<C> = Vec::with_capacity(n);
     let mut vecs: Vec<Vec<C>> = Vec::with_capacity(n);
     {
-        let s = er.S();
-        let w = er.U();
-        let wre = Mat::<f64>::from_fn(n0, n0, |i, j| w[(i, j)].re);
-        let wim = Mat::<f64>::from_fn(n0, n0, |i, j| w[(i, j)].im);
-        let xre = xt.transpose() * &wre;
-        let xim = xt.transpose() * &wim;
-        for k in 0..n0 {
-            vals.push((s[k].re, s[k].im));
+        let (s, w) = real_eigen(&r)?;
+        let xw = xt.transpose() * &w;
+        for (k, &l) in s.iter().enumerate() {
+            vals.push(l);
             vecs.push(assemble(&p.place, |lag, i| {
                 if lag {
-                    (xre[(i, k)], xim[(i, k)])
+                    complex_entry(&xw, &s, i, k)
                 } else {
-                    (wre[(i, k)], wim[(i, k)])
+                    complex_entry(&w, &s, i, k)
                 }
             }));
         }
@@ -474,22 +532,17 @@ pub fn eigen(
         for c in 0..mg {
             lam[(c, c)] += dg;
         }
-        let el = lam.eigen().map_err(|_| Fallback::BlockEigen)?;
-        let s = el.S();
-        let w = el.U();
-        let wre = Mat::<f64>::from_fn(mg, mg, |i, j| w[(i, j)].re);
-        let wim = Mat::<f64>::from_fn(mg, mg, |i, j| w[(i, j)].im);
+        let (s, w) = real_eigen(&lam)?;
         // Lag rows: (X Yh + Z) w; rest rows: Yh w.
         let mlag = xt.transpose() * &yh + &z;
-        let (tre, tim) = (&yh * &wre, &yh * &wim);
-        let (lre, lim) = (&mlag * &wre, &mlag * &wim);
-        for k in 0..mg {
-            vals.push((s[k].re, s[k].im));
+        let (top, low) = (&yh * &w, &mlag * &w);
+        for (k, &l) in s.iter().enumerate() {
+            vals.push(l);
             vecs.push(assemble(&p.place, |lag, i| {
                 if lag {
-                    (lre[(i, k)], lim[(i, k)])
+                    complex_entry(&low, &s, i, k)
                 } else {
-                    (tre[(i, k)], tim[(i, k)])
+                    complex_entry(&top, &s, i, k)
                 }
             }));
         }

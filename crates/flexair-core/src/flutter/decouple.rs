@@ -105,7 +105,7 @@ pub struct Warm {
 impl Warm {
     /// Polynomial (Lagrange) extrapolation to the parameter value `p` of the solutions at
     /// distinct values `points` (the last one nearest `p`); the last solution alone where the
-    /// shapes differ or the values repeat.
+    /// shapes differ or the values repeat. Panics if `points` is empty.
     pub fn extrapolate(points: &[(f64, &Warm)], p: f64) -> Warm {
         let Some(&(_, last)) = points.last() else {
             panic!("extrapolate needs at least one point");
@@ -280,6 +280,25 @@ fn real_eigen(m: &Mat<f64>) -> Result<(Vec<C>, Mat<f64>), Fallback> {
     Ok((vals, u))
 }
 
+/// Append the eigenvalues `s` and their unit eigenvectors, whose rest rows are the columns of
+/// `rest` and lag rows those of `lag` (products with the real eigenvector matrix of
+/// [`real_eigen`]).
+fn push_pairs(
+    place: &[(bool, usize)],
+    s: &[C],
+    rest: &Mat<f64>,
+    lag: &Mat<f64>,
+    vals: &mut Vec<C>,
+    vecs: &mut Vec<Vec<C>>,
+) {
+    for (k, &l) in s.iter().enumerate() {
+        vals.push(l);
+        vecs.push(assemble(place, |is_lag, i| {
+            complex_entry(if is_lag { lag } else { rest }, s, i, k)
+        }));
+    }
+}
+
 /// Entry i of eigenvector k from a product `p` = (matrix) x (real eigenvector matrix of
 /// [`real_eigen`], eigenvalues `s`).
 #[inline]
@@ -451,16 +470,7 @@ pub fn eigen(
     {
         let (s, w) = real_eigen(&r)?;
         let xw = xt.transpose() * &w;
-        for (k, &l) in s.iter().enumerate() {
-            vals.push(l);
-            vecs.push(assemble(&p.place, |lag, i| {
-                if lag {
-                    complex_entry(&xw, &s, i, k)
-                } else {
-                    complex_entry(&w, &s, i, k)
-                }
-            }));
-        }
+        push_pairs(&p.place, &s, &w, &xw, &mut vals, &mut vecs);
     }
 
     // Step 2: N = U V, V the nonzero rows of A0L, U = -X[:, those rows].
@@ -536,16 +546,7 @@ pub fn eigen(
         // Lag rows: (X Yh + Z) w; rest rows: Yh w.
         let mlag = xt.transpose() * &yh + &z;
         let (top, low) = (&yh * &w, &mlag * &w);
-        for (k, &l) in s.iter().enumerate() {
-            vals.push(l);
-            vecs.push(assemble(&p.place, |lag, i| {
-                if lag {
-                    complex_entry(&low, &s, i, k)
-                } else {
-                    complex_entry(&top, &s, i, k)
-                }
-            }));
-        }
+        push_pairs(&p.place, &s, &top, &low, &mut vals, &mut vecs);
         zs.push(z);
         yhs.push(yh);
     }

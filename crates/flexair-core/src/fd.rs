@@ -33,6 +33,54 @@ pub fn central_jacobian(
     }
 }
 
+/// Like [`central_jacobian`], but the columns with `affine[j]` set, in which `f` is known to be
+/// affine, by one forward difference (f(z + h_j e_j) - f(z)) / h_j with
+/// h_j = `affine_step` max(|z_j|, scale_j): exact up to rounding, O(eps / h), for such a column,
+/// and one evaluation instead of two. `work` must hold `n + 3 m` values.
+#[allow(clippy::too_many_arguments)]
+pub fn mixed_jacobian(
+    f: &mut dyn FnMut(&[f64], &mut [f64]),
+    z: &[f64],
+    scale: &[f64],
+    step: f64,
+    affine: &[bool],
+    affine_step: f64,
+    m: usize,
+    jac: &mut [f64],
+    work: &mut [f64],
+) {
+    let n = z.len();
+    let (zp, rest) = work.split_at_mut(n);
+    let (fp, rest) = rest.split_at_mut(m);
+    let (fm, rest) = rest.split_at_mut(m);
+    let f0 = &mut rest[..m];
+    zp.copy_from_slice(z);
+    if affine.iter().any(|&a| a) {
+        f(zp, f0);
+    }
+    for j in 0..n {
+        if affine[j] {
+            let h = affine_step * z[j].abs().max(scale[j]);
+            zp[j] = z[j] + h;
+            f(zp, fp);
+            zp[j] = z[j];
+            for i in 0..m {
+                jac[i * n + j] = (fp[i] - f0[i]) / h;
+            }
+            continue;
+        }
+        let h = step * z[j].abs().max(scale[j]);
+        zp[j] = z[j] + h;
+        f(zp, fp);
+        zp[j] = z[j] - h;
+        f(zp, fm);
+        zp[j] = z[j];
+        for i in 0..m {
+            jac[i * n + j] = (fp[i] - fm[i]) / (2.0 * h);
+        }
+    }
+}
+
 /// Like [`central_jacobian`] but with one Richardson extrapolation,
 /// J = (4 D(h/2) - D(h)) / 3, which cancels the h^2 error term: truncation O(h^4), so a larger
 /// step (1e-3 relative) keeps rounding errors near 1e-13 relative. Costs 4 evaluations per

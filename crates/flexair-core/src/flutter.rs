@@ -57,7 +57,7 @@ use crate::LoadedAircraft;
 use crate::atmosphere::Atmosphere;
 use crate::dynamics::{Evaluator, quat_from_euler};
 use crate::error::Error;
-use crate::linearize::{LinearModel, eigen, linearize, modal_analysis};
+use crate::linearize::{LinearModel, eigen, linearize, modal_analysis_of};
 use crate::model::{Model, Signals};
 use crate::spec::AircraftSpec;
 use crate::spec::load::Located;
@@ -770,7 +770,8 @@ const POINTS_PER_THREAD: usize = 6;
 /// Labels of all eigenvalues at the first point (module docs).
 fn labels(model: &Model, ev: &Evaluated) -> Result<Vec<String>, Error> {
     let red = ev.sys.reduced_model();
-    let infos = modal_analysis(model, &red)?;
+    // The eigenpairs of the point are those of `red.a` (the analysed matrix).
+    let infos = modal_analysis_of(model, &red, &ev.vals, &ev.vecs);
     let n = ev.vals.len();
     let names = red.states.names();
     let mut label = vec![String::new(); n];

@@ -10,7 +10,14 @@
 //!
 //! by Richardson-extrapolated central differences ([`crate::fd::richardson_jacobian`], step
 //! 1e-3 max(|x_j|, 1), truncation error O(h^4)); above [`LARGE`] states by plain central
-//! differences at the step eps^(1/3) max(|x_j|, 1) (half the evaluations, about 1e-10 relative). Residualized modes are
+//! differences at the step eps^(1/3) max(|x_j|, 1) (half the evaluations, about 1e-10 relative).
+//! There, the columns of the aerodynamic-lag states take one forward difference each
+//! ([`crate::fd::mixed_jacobian`], step [`AFFINE_STEP`] max(|x_j|, 1)): the lag states enter
+//! the equations affinely (Roger z' = -(V/b) beta (z + xi) and Q += qbar A (z + xi); minimum
+//! state z' = (V/b) R (z + E xi) and Q += qbar D (z + E xi); the rigid, modal and control
+//! equations see them only through Q), so the forward difference is exact up to rounding
+//! (about 1e-12 relative) at half the evaluations of a central difference. The one
+//! exception is a control law whose command saturates within the step. Residualized modes are
 //! static corrections inside f and h, not states. Outputs are evaluated with the derivatives of
 //! the same instant, so accelerometer rows contain the direct feed-through of the inputs.
 //!
@@ -26,10 +33,14 @@
 
 use crate::dynamics::{Evaluator, quat_from_euler};
 use crate::error::Error;
-use crate::fd::{central_jacobian, richardson_jacobian};
+use crate::fd::{central_jacobian, mixed_jacobian, richardson_jacobian};
 
-/// Above this many states linearization uses plain central differences.
+/// Above this many states linearization uses plain central differences (forward differences in
+/// the lag states).
 pub const LARGE: usize = 150;
+
+/// Relative step of the forward differences in the lag states (above [`LARGE`] states).
+pub const AFFINE_STEP: f64 = 1e-4;
 use crate::model::{ModeRole, Model, Signals};
 use std::sync::Arc;
 
@@ -185,7 +196,24 @@ pub fn linearize(eval: &mut Evaluator, x0: &[f64], u0: &[f64]) -> Result<LinearM
             richardson_jacobian(f, z, &ones[..z.len()], 1e-3, rows, out, w)
         }
     };
-    jac(&mut fx, &xl0, &mut jx, &mut work);
+    if n > LARGE {
+        // The lag states enter f and h affinely (module docs): one forward difference each.
+        let lags = &model.blocks.lags;
+        let affine: Vec<bool> = (0..n).map(|j| lags.contains(&(j + 1))).collect();
+        mixed_jacobian(
+            &mut fx,
+            &xl0,
+            &ones[..n],
+            f64::EPSILON.cbrt(),
+            &affine,
+            AFFINE_STEP,
+            rows,
+            &mut jx,
+            &mut work,
+        );
+    } else {
+        jac(&mut fx, &xl0, &mut jx, &mut work);
+    }
     let mut y0 = vec![0.0; rows];
     fx(&xl0, &mut y0);
     let mut xf0 = vec![0.0; nf];
@@ -283,8 +311,19 @@ enum Group {
 /// Modal analysis of a linear model of `model` (one entry per eigenvalue, sorted by frequency;
 /// complex pairs reported once, with positive imaginary part).
 pub fn modal_analysis(model: &Model, lin: &LinearModel) -> Result<Vec<ModeInfo>, Error> {
-    let n = lin.n();
-    let (vals, vecs) = eigen(&lin.a, n)?;
+    let (vals, vecs) = eigen(&lin.a, lin.n())?;
+    Ok(modal_analysis_of(model, lin, &vals, &vecs))
+}
+
+/// [`modal_analysis`] from eigenpairs of `lin.a` already computed (`vecs[k]` the unit right
+/// eigenvector of `vals[k]`, in the order of `lin.states`).
+pub fn modal_analysis_of(
+    model: &Model,
+    lin: &LinearModel,
+    vals: &[Complex],
+    vecs: &[Vec<Complex>],
+) -> Vec<ModeInfo> {
+    let n = vals.len();
     let ix = |name: &str| lin.states.index(name);
     let vt = lin.y0[crate::model::out::AIRSPEED].max(1.0);
     let mut groups = Vec::new();
@@ -479,7 +518,7 @@ pub fn modal_analysis(model: &Model, lin: &LinearModel) -> Result<Vec<ModeInfo>,
         })
         .collect();
     out.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
-    Ok(out)
+    out
 }
 
 fn freq(v: (f64, f64)) -> f64 {

@@ -566,3 +566,100 @@ fn trimmed_flexible_fixture_does_not_drift() {
         );
     }
 }
+
+/// Above `linearize::LARGE` states the lag columns are forward differences, which is exact only
+/// because the model is affine in its lag states. Both are checked on a 25-mode, 4-lag synthetic
+/// model (164 linear states) at a state with every elastic, lag and rigid-rate state nonzero:
+/// second differences along each lag state vanish to rounding, and the lag columns of A and C
+/// agree with a Richardson-extrapolated central difference written here.
+#[test]
+fn lag_columns_of_large_models_are_exact_forward_differences() {
+    use flexair_core::linearize::{LARGE, LinearCoordinates};
+    let text = flexair_core::synthetic::aircraft_toml(25, 4);
+    let a = flexair_core::load_aircraft_str("synthetic.toml", &text, Format::Toml).unwrap();
+    let model = a.model;
+    let op = flexair_core::flutter::level_state(&model, 120.0, 3000.0);
+    let mut x0 = op.x.clone();
+    let b = model.blocks.clone();
+    // Elastic displacements and rates, lag states and body rates away from zero.
+    for (k, i) in (b.lags.start..b.lags.end).enumerate() {
+        x0[i] = 1e-3 * ((k as f64 * 0.37).sin());
+    }
+    for i in b.omega_b.clone() {
+        x0[i] = 0.02;
+    }
+    for (k, i) in (b.lags.start.min(b.omega_b.end)..b.lags.start).enumerate() {
+        if x0[i] == 0.0 {
+            x0[i] = 2e-3 * ((k as f64 * 0.53).cos());
+        }
+    }
+    let mut e = Evaluator::new(Arc::clone(&model));
+    let lin = linearize(&mut e, &x0, &op.u).unwrap();
+    let n = lin.n();
+    assert!(n > LARGE, "{n} states: the test needs more than {LARGE}");
+    let p = lin.p();
+    let lc = LinearCoordinates::new(Arc::clone(&model));
+    let nf = model.n_states();
+    let mut g = |xl: &[f64]| -> Vec<f64> {
+        let mut xf = vec![0.0; nf];
+        let mut dxf = vec![0.0; nf];
+        let mut dxl = vec![0.0; n];
+        let mut y = vec![0.0; p];
+        lc.to_full(xl, &mut xf);
+        e.eval(0.0, &xf, &op.u, &mut dxf, Some(&mut y), None);
+        lc.derivative(xl, &dxf, &mut dxl);
+        dxl.extend(y);
+        dxl
+    };
+    let scale = lin
+        .a
+        .iter()
+        .chain(&lin.c)
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    let lag_cols: Vec<usize> = (0..n)
+        .filter(|&j| lin.states.signals[j].name.starts_with("lag"))
+        .collect();
+    assert_eq!(lag_cols.len(), b.lags.len());
+    for &j in lag_cols.iter().step_by(7) {
+        let at = |g: &mut dyn FnMut(&[f64]) -> Vec<f64>, h: f64| {
+            let mut z = lin.x0.clone();
+            z[j] += h;
+            g(&z)
+        };
+        // Affine: g(x + 2h) - 2 g(x + h) + g(x) = 0 for a step far beyond the linear range of
+        // any nonlinear term.
+        let h = 0.05;
+        let (g0, g1, g2) = (at(&mut g, 0.0), at(&mut g, h), at(&mut g, 2.0 * h));
+        for i in 0..n + p {
+            let second = g2[i] - 2.0 * g1[i] + g0[i];
+            let mag = g0[i].abs().max(g1[i].abs()).max(g2[i].abs()).max(1.0);
+            assert!(
+                second.abs() <= 1e-12 * mag,
+                "column {} row {i}: second difference {second:e}",
+                lin.states.signals[j].name
+            );
+        }
+        // Richardson: (4 D(h/2) - D(h)) / 3 with D(h) = (g(x + h) - g(x - h)) / 2h.
+        let d = |g: &mut dyn FnMut(&[f64]) -> Vec<f64>, h: f64| {
+            let (gp, gm) = (at(g, h), at(g, -h));
+            gp.iter()
+                .zip(&gm)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect::<Vec<f64>>()
+        };
+        let (d1, d2) = (d(&mut g, 1e-3), d(&mut g, 5e-4));
+        for i in 0..n + p {
+            let want = (4.0 * d2[i] - d1[i]) / 3.0;
+            let got = if i < n {
+                lin.a[i * n + j]
+            } else {
+                lin.c[(i - n) * n + j]
+            };
+            assert!(
+                (got - want).abs() <= 1e-10 * scale,
+                "column {} row {i}: {got} vs {want}",
+                lin.states.signals[j].name
+            );
+        }
+    }
+}

@@ -41,8 +41,8 @@
 //! saves iterations along a sweep.
 
 use super::track::C;
+use faer::Mat;
 use faer::linalg::solvers::{PartialPivLu, Solve};
-use faer::{Mat, MatRef};
 
 /// Relative change at which a fixed-point iteration has converged.
 pub const TOLERANCE: f64 = 1e-12;
@@ -126,15 +126,20 @@ impl Warm {
         if !same || points.len() < 2 || weights.iter().any(|w| !w.is_finite()) {
             return last.clone();
         }
+        // Column by column over contiguous slices (an indexed closure per entry costs several
+        // times more, and the three matrices hold about 200k entries at 606 states).
         let comb = |get: &dyn Fn(&Warm) -> &Mat<f64>| {
             let shape = get(last);
-            Mat::<f64>::from_fn(shape.nrows(), shape.ncols(), |i, j| {
-                points
-                    .iter()
-                    .zip(&weights)
-                    .map(|((_, w), c)| c * get(w)[(i, j)])
-                    .sum()
-            })
+            let mut out = Mat::<f64>::zeros(shape.nrows(), shape.ncols());
+            for ((_, w), &c) in points.iter().zip(&weights) {
+                let m = get(w);
+                for j in 0..m.ncols() {
+                    for (o, &x) in out.col_as_slice_mut(j).iter_mut().zip(m.col_as_slice(j)) {
+                        *o += c * x;
+                    }
+                }
+            }
+            out
         };
         Warm {
             xt: comb(&|w| &w.xt),
@@ -314,20 +319,18 @@ fn complex_entry(p: &Mat<f64>, s: &[C], i: usize, k: usize) -> C {
 
 /// Relative change between iterates: max |new - old| / max(1, max |new|); infinite when an
 /// entry is not finite (a singular solve; `f64::max` would skip a NaN).
-fn change(new: MatRef<'_, f64>, old: MatRef<'_, f64>) -> f64 {
+fn change(new: &Mat<f64>, old: &Mat<f64>) -> f64 {
     let mut diff = 0.0_f64;
     let mut scale = 1.0_f64;
+    let mut finite = true;
     for j in 0..new.ncols() {
-        for i in 0..new.nrows() {
-            let (a, b) = (new[(i, j)], old[(i, j)]);
-            if !a.is_finite() {
-                return f64::INFINITY;
-            }
+        for (&a, &b) in new.col_as_slice(j).iter().zip(old.col_as_slice(j)) {
+            finite &= a.is_finite();
             diff = diff.max((a - b).abs());
             scale = scale.max(a.abs());
         }
     }
-    diff / scale
+    if finite { diff / scale } else { f64::INFINITY }
 }
 
 /// Convergence monitor of a fixed-point iteration. The iteration contracts linearly: with
@@ -456,7 +459,7 @@ pub fn eigen(
             }
             lus.push(lu);
         }
-        let ch = change(next.as_ref(), xt.as_ref());
+        let ch = change(&next, &xt);
         xt = next;
         if mon.converged(ch)? {
             stats.level1 = mon.iterations;
@@ -512,7 +515,7 @@ pub fn eigen(
                     next[(i, c)] = (zd[(i, c)] - q[(i, c)]) / den;
                 }
             }
-            let ch = change(next.as_ref(), z.as_ref());
+            let ch = change(&next, &z);
             z = next;
             converged = mon.converged(ch)?;
         };
@@ -529,7 +532,7 @@ pub fn eigen(
                 }
             }
             let next = lus[gi].solve(&rhs);
-            let ch = change(next.as_ref(), yh.as_ref());
+            let ch = change(&next, &yh);
             yh = next;
             if mon.converged(ch)? {
                 break;

@@ -99,7 +99,18 @@ pub fn assign(pv: &[C], pvec: &[Vec<C>], nv: &[C], nvec: &[Vec<C>]) -> Vec<usize
     // in the n^2 loop).
     let pabs: Vec<f64> = pv.iter().map(|&v| abs(v)).collect();
     let nabs: Vec<f64> = nv.iter().map(|&v| abs(v)).collect();
-    for t in 0..n {
+    // Tracks in the order of their eigenvalues (imaginary, then real part): neighbours share
+    // most candidates, whose vectors then stay in cache (the products read about 10 n vectors
+    // of n entries, more than the cache holds at hundreds of states). The pairs are sorted
+    // below with ties broken by index, so the order does not change the result.
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| {
+        pv[a]
+            .1
+            .total_cmp(&pv[b].1)
+            .then(pv[a].0.total_cmp(&pv[b].0))
+    });
+    for &t in &order {
         dist.clear();
         dist.extend((0..n).map(|j| {
             let (dr, di) = (pv[t].0 - nv[j].0, pv[t].1 - nv[j].1);
@@ -113,7 +124,7 @@ pub fn assign(pv: &[C], pvec: &[Vec<C>], nv: &[C], nvec: &[Vec<C>]) -> Vec<usize
             pairs.push((cost(&pvec[t], pv[t], &nvec[j], nv[j], floor), t, j));
         }
     }
-    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
     let mut perm = vec![usize::MAX; n];
     let mut taken = vec![false; n];
     for &(c, t, j) in &pairs {
@@ -241,7 +252,9 @@ pub fn best_match(a: &[C], la: C, nv: &[C], nvec: &[Vec<C>]) -> usize {
 
 /// Optimal assignment (minimum total cost) of a square row-major cost matrix: `result[row]` is
 /// the column. The O(m^3) shortest-augmenting-path form of the Hungarian method (Kuhn-Munkres
-/// with potentials).
+/// with potentials). The columns not yet in the current path tree are kept in a list in index
+/// order, so each scan visits only those (ties go to the lowest column index, as in a scan of
+/// all columns).
 pub fn hungarian(c: &[f64], m: usize) -> Vec<usize> {
     if m == 0 {
         return Vec::new();
@@ -253,46 +266,47 @@ pub fn hungarian(c: &[f64], m: usize) -> Vec<usize> {
     let mut p = vec![0usize; m + 1];
     let mut way = vec![0usize; m + 1];
     let mut minv = vec![inf; m + 1];
-    let mut used = vec![false; m + 1];
+    let mut free: Vec<usize> = Vec::with_capacity(m);
+    let mut tree: Vec<usize> = Vec::with_capacity(m + 1);
     for i in 1..=m {
         p[0] = i;
         let mut j0 = 0usize;
         minv.fill(inf);
-        used.fill(false);
+        free.clear();
+        free.extend(1..=m);
+        tree.clear();
+        tree.push(0);
         loop {
-            used[j0] = true;
             let i0 = p[j0];
             let row = &c[(i0 - 1) * m..i0 * m];
             let ui0 = u[i0];
             let mut delta = inf;
-            let mut j1 = 0usize;
-            for j in 1..=m {
-                if !used[j] {
-                    let cur = row[j - 1] - ui0 - v[j];
-                    if cur < minv[j] {
-                        minv[j] = cur;
-                        way[j] = j0;
-                    }
-                    if minv[j] < delta {
-                        delta = minv[j];
-                        j1 = j;
-                    }
+            let mut best = usize::MAX;
+            for (k, &j) in free.iter().enumerate() {
+                let cur = row[j - 1] - ui0 - v[j];
+                if cur < minv[j] {
+                    minv[j] = cur;
+                    way[j] = j0;
+                }
+                if minv[j] < delta {
+                    delta = minv[j];
+                    best = k;
                 }
             }
-            if j1 == 0 {
-                // Non-finite costs: fall back to any free column.
-                j1 = (1..=m).find(|&j| !used[j]).unwrap_or(1);
+            if best == usize::MAX {
+                // Non-finite costs: fall back to the first free column.
+                best = 0;
                 delta = 0.0;
             }
-            for j in 0..=m {
-                if used[j] {
-                    u[p[j]] += delta;
-                    v[j] -= delta;
-                } else {
-                    minv[j] -= delta;
-                }
+            for &j in &tree {
+                u[p[j]] += delta;
+                v[j] -= delta;
             }
-            j0 = j1;
+            for &j in &free {
+                minv[j] -= delta;
+            }
+            j0 = free.remove(best);
+            tree.push(j0);
             if p[j0] == 0 {
                 break;
             }

@@ -101,6 +101,56 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     y[0]
 }
 
+struct DotPair<'a> {
+    x: &'a [f64],
+    y: &'a [f64],
+    b: &'a [f64],
+}
+
+impl WithSimd for DotPair<'_> {
+    type Output = (f64, f64);
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> (f64, f64) {
+        let (xh, xt) = S::as_simd_f64s(self.x);
+        let (yh, yt) = S::as_simd_f64s(self.y);
+        let (bh, bt) = S::as_simd_f64s(self.b);
+        let zero = simd.splat_f64s(0.0);
+        let (mut s0, mut s1, mut t0, mut t1) = (zero, zero, zero, zero);
+        let (xc, yc, bc) = (xh.chunks_exact(2), yh.chunks_exact(2), bh.chunks_exact(2));
+        let (xr, yr, br) = (xc.remainder(), yc.remainder(), bc.remainder());
+        for ((x, y), b) in xc.zip(yc).zip(bc) {
+            s0 = simd.mul_add_f64s(x[0], b[0], s0);
+            t0 = simd.mul_add_f64s(y[0], b[0], t0);
+            s1 = simd.mul_add_f64s(x[1], b[1], s1);
+            t1 = simd.mul_add_f64s(y[1], b[1], t1);
+        }
+        for ((x, y), b) in xr.iter().zip(yr).zip(br) {
+            s0 = simd.mul_add_f64s(*x, *b, s0);
+            t0 = simd.mul_add_f64s(*y, *b, t0);
+        }
+        if !bt.is_empty() {
+            let b = simd.partial_load_f64s(bt);
+            s1 = simd.mul_add_f64s(simd.partial_load_f64s(xt), b, s1);
+            t1 = simd.mul_add_f64s(simd.partial_load_f64s(yt), b, t1);
+        }
+        (
+            simd.reduce_sum_f64s(simd.add_f64s(s0, s1)),
+            simd.reduce_sum_f64s(simd.add_f64s(t0, t1)),
+        )
+    }
+}
+
+/// The two dot products (x . b, y . b) in one pass over `b`.
+///
+/// # Panics
+/// If the three slices differ in length.
+#[inline]
+pub fn dot_pair(x: &[f64], y: &[f64], b: &[f64]) -> (f64, f64) {
+    assert!(x.len() == b.len() && y.len() == b.len(), "dot_pair lengths");
+    ARCH.dispatch(DotPair { x, y, b })
+}
+
 /// A dense matrix, row-major, with a padded column-major copy for the column kernel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dense {
@@ -281,6 +331,31 @@ mod tests {
         (0..rows)
             .map(|r| (0..cols).map(|c| a[r * cols + c] * x[c]).sum())
             .collect()
+    }
+
+    #[test]
+    fn dot_pair_matches_two_sequential_sums_for_every_remainder() {
+        for n in (0..=40).chain([211, 1212]) {
+            let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let y: Vec<f64> = (0..n).map(|i| 1.0 / (i as f64 + 1.0) - 0.3).collect();
+            let b: Vec<f64> = (0..n)
+                .map(|i| ((i * 7919) % 1009) as f64 / 97.0 - 5.0)
+                .collect();
+            let (want_x, want_y): (f64, f64) = (
+                x.iter().zip(&b).map(|(p, q)| p * q).sum(),
+                y.iter().zip(&b).map(|(p, q)| p * q).sum(),
+            );
+            let scale = 1.0 + b.iter().map(|v| v.abs()).sum::<f64>();
+            let (gx, gy) = dot_pair(&x, &y, &b);
+            assert!(
+                (gx - want_x).abs() <= 1e-13 * scale,
+                "n = {n}: {gx} vs {want_x}"
+            );
+            assert!(
+                (gy - want_y).abs() <= 1e-13 * scale,
+                "n = {n}: {gy} vs {want_y}"
+            );
+        }
     }
 
     #[test]

@@ -670,7 +670,10 @@ impl Family<'_> {
 struct Evaluated {
     sys: PointSystem,
     vals: Vec<C>,
+    /// Unit eigenvectors; in a sweep past the first point moved into `shapes`.
     vecs: Vec<Vec<C>>,
+    /// The eigenvectors as tracking shapes (sweep points past the first).
+    shapes: Option<track::Shapes>,
     /// Decomposed by decoupling (not densely).
     decoupled: bool,
 }
@@ -694,6 +697,7 @@ fn evaluate(
         sys,
         vals,
         vecs,
+        shapes: None,
         decoupled,
     })
 }
@@ -1026,7 +1030,9 @@ pub fn sweep(
     };
     let mut points = Vec::with_capacity(np);
     let mut tracks: Vec<Vec<C>> = Vec::new();
-    let mut cur_vecs: Vec<Vec<C>> = Vec::new();
+    // Vectors of the tracks at the last point: track t has row cur_row[t] of cur_shapes.
+    let mut cur_shapes = track::Shapes::default();
+    let mut cur_row: Vec<usize> = Vec::new();
     let mut label: Vec<String> = Vec::new();
     let mut state_names: Vec<String> = Vec::new();
     // Crossings: track -> (lo end, hi end).
@@ -1054,6 +1060,9 @@ pub fn sweep(
                 ] {
                     *mat = Vec::new();
                 }
+                // The tracking shapes, built here on the worker rather than on the tracking
+                // thread.
+                ev.shapes = Some(track::Shapes::new(&std::mem::take(&mut ev.vecs)));
             }
             Ok(ev)
         });
@@ -1090,7 +1099,8 @@ pub fn sweep(
                         tracks = ev.vals.iter().map(|&l| vec![l]).collect();
                         crossing = vec![None; n];
                         start_growing = ev.vals.iter().map(|&l| growing(l)).collect();
-                        cur_vecs = ev.vecs;
+                        cur_shapes = track::Shapes::new(&ev.vecs);
+                        cur_row = (0..n).collect();
                         prev_trim = ev.sys.state.trim.clone();
                         continue;
                     }
@@ -1105,8 +1115,11 @@ pub fn sweep(
                         ));
                     }
                     let prev_vals: Vec<C> = tracks.iter().map(|t| t[t.len() - 1]).collect();
-                    let perm = track::assign(&prev_vals, &cur_vecs, &ev.vals, &ev.vecs);
-                    let mut new_vecs = Vec::with_capacity(perm.len());
+                    let shapes = ev.shapes.take().ok_or_else(|| {
+                        Error::invalid("sweep", "internal: a point without tracking shapes")
+                    })?;
+                    let perm =
+                        track::assign_shapes(&prev_vals, &cur_shapes, &cur_row, &ev.vals, &shapes);
                     for (t, &j) in perm.iter().enumerate() {
                         let val = ev.vals[j];
                         if crossing[t].is_none()
@@ -1119,22 +1132,21 @@ pub fn sweep(
                                 End {
                                     p: values[i - 1],
                                     val: prev_vals[t],
-                                    vec: cur_vecs[t].clone(),
+                                    vec: cur_shapes.vector(cur_row[t]),
                                     trim: prev_trim.clone(),
                                 },
                                 End {
                                     p: values[i],
                                     val,
-                                    vec: ev.vecs[j].clone(),
+                                    vec: shapes.vector(j),
                                     trim: None,
                                 },
                             ));
                         }
                         tracks[t].push(val);
-                        // perm is a permutation: each vector moves to exactly one track.
-                        new_vecs.push(std::mem::take(&mut ev.vecs[j]));
                     }
-                    cur_vecs = new_vecs;
+                    cur_shapes = shapes;
+                    cur_row = perm;
                     prev_trim = ev.sys.state.trim.clone();
                 }
                 Ok(())
@@ -1147,7 +1159,7 @@ pub fn sweep(
         pending = next_evs;
         idx = end;
     }
-    drop(cur_vecs);
+    drop(cur_shapes);
     // Reported tracks.
     let reported: Vec<bool> = tracks
         .iter()

@@ -41,8 +41,9 @@
 //! saves iterations along a sweep.
 
 use super::track::C;
-use faer::Mat;
+use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::{Accum, Mat, Par};
 
 /// Relative change at which a fixed-point iteration has converged.
 pub const TOLERANCE: f64 = 1e-12;
@@ -235,16 +236,23 @@ fn partition(a: &[f64], n: usize, lag_candidates: &[usize]) -> Result<Partition,
     })
 }
 
+/// Size from which faer's Schur step uses the multishift QR sweep (faer's default: 75). Measured
+/// on the 606-state synthetic model (R of 202, four blocks of 101): 30 takes the warm decoupled
+/// decomposition from 45 to 43 ms; 20-50 are equal within noise, 60 and above are no faster
+/// than the default.
+const SCHUR_BLOCKING_THRESHOLD: usize = 30;
+
 /// Eigenvalues and real eigenvector matrix of a real square matrix (faer `evd_real`, default
-/// parameters). A complex pair (a + ib, a - ib) occupies two consecutive columns (u, v): the
-/// vector of a + ib is u + iv, that of a - ib is u - iv. Real products with this matrix cost
-/// half the complex ones.
+/// parameters but [`SCHUR_BLOCKING_THRESHOLD`]). A complex pair (a + ib, a - ib) occupies two
+/// consecutive columns (u, v): the vector of a + ib is u + iv, that of a - ib is u - iv. Real
+/// products with this matrix cost half the complex ones.
 fn real_eigen(m: &Mat<f64>) -> Result<(Vec<C>, Mat<f64>), Fallback> {
     use faer::diag::Diag;
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd::{ComputeEigenvectors, EvdParams, evd_real, evd_scratch};
     let n = m.nrows();
-    let spec = faer::Spec::<EvdParams, f64>::default();
+    let mut spec = faer::Spec::<EvdParams, f64>::default();
+    spec.config.schur.blocking_threshold = SCHUR_BLOCKING_THRESHOLD;
     let mut u = Mat::<f64>::zeros(n, n);
     let mut s_re = Diag::<f64>::zeros(n);
     let mut s_im = Diag::<f64>::zeros(n);
@@ -320,17 +328,41 @@ fn complex_entry(p: &Mat<f64>, s: &[C], i: usize, k: usize) -> C {
 /// Relative change between iterates: max |new - old| / max(1, max |new|); infinite when an
 /// entry is not finite (a singular solve; `f64::max` would skip a NaN).
 fn change(new: &Mat<f64>, old: &Mat<f64>) -> f64 {
-    let mut diff = 0.0_f64;
-    let mut scale = 1.0_f64;
+    // Four lanes of plain comparisons (which vectorise, unlike `f64::max`); a NaN makes
+    // `finite` false, so the comparisons need not see it.
+    let mut diff = [0.0_f64; 4];
+    let mut scale = [1.0_f64; 4];
     let mut finite = true;
+    let mut lane = |k: usize, a: f64, b: f64| {
+        let d = (a - b).abs();
+        diff[k] = if d > diff[k] { d } else { diff[k] };
+        scale[k] = if a.abs() > scale[k] {
+            a.abs()
+        } else {
+            scale[k]
+        };
+    };
     for j in 0..new.ncols() {
-        for (&a, &b) in new.col_as_slice(j).iter().zip(old.col_as_slice(j)) {
-            finite &= a.is_finite();
-            diff = diff.max((a - b).abs());
-            scale = scale.max(a.abs());
+        let (a, b) = (new.col_as_slice(j), old.col_as_slice(j));
+        finite &= a.iter().all(|x| x.is_finite());
+        let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+        for (&x, &y) in ac.remainder().iter().zip(bc.remainder()) {
+            lane(0, x, y);
+        }
+        for (xs, ys) in ac.zip(bc) {
+            for k in 0..4 {
+                lane(k, xs[k], ys[k]);
+            }
         }
     }
-    if finite { diff / scale } else { f64::INFINITY }
+    if !finite {
+        return f64::INFINITY;
+    }
+    let (d, s) = (
+        diff.iter().fold(0.0_f64, |m, &v| m.max(v)),
+        scale.iter().fold(1.0_f64, |m, &v| m.max(v)),
+    );
+    d / s
 }
 
 /// Convergence monitor of a fixed-point iteration. The iteration contracts linearly: with
@@ -437,11 +469,17 @@ pub fn eigen(
     let mut xt = warm.map_or_else(|| Mat::<f64>::zeros(n0, nl), |w| w.xt.clone());
     let mut lus: Vec<PartialPivLu<f64>> = Vec::with_capacity(ng);
     let mut mon = Monitor::new(1);
+    // Iterates alternate between `xt` and `next` (every column is written each iteration).
+    let mut next = Mat::<f64>::zeros(n0, nl);
+    let mut rhs: Vec<Mat<f64>> = p
+        .groups
+        .iter()
+        .map(|(g, _)| Mat::zeros(n0, g.len()))
+        .collect();
     let r = loop {
         let mut r = r_of(&xt);
         lus.clear();
-        let mut next = Mat::<f64>::zeros(n0, nl);
-        for (g, dg) in &p.groups {
+        for ((g, dg), rhs) in p.groups.iter().zip(&mut rhs) {
             for k in 0..n0 {
                 r[(k, k)] -= dg;
             }
@@ -449,18 +487,22 @@ pub fn eigen(
             for k in 0..n0 {
                 r[(k, k)] += dg;
             }
-            let rhs = Mat::<f64>::from_fn(n0, g.len(), |k, c| {
-                let i = g[c];
-                al0t[(k, i)] + (p.d[i] - dg) * xt[(k, i)]
-            });
-            let sol = lu.solve_transpose(&rhs);
             for (c, &i) in g.iter().enumerate() {
-                next.col_mut(i).copy_from(sol.col(c));
+                let (al, x) = (al0t.col_as_slice(i), xt.col_as_slice(i));
+                let f = p.d[i] - dg;
+                for ((o, &a), &x) in rhs.col_as_slice_mut(c).iter_mut().zip(al).zip(x) {
+                    *o = a + f * x;
+                }
+            }
+            lu.solve_transpose_in_place(rhs.as_mut());
+            for (c, &i) in g.iter().enumerate() {
+                next.col_as_slice_mut(i)
+                    .copy_from_slice(rhs.col_as_slice(c));
             }
             lus.push(lu);
         }
         let ch = change(&next, &xt);
-        xt = next;
+        std::mem::swap(&mut xt, &mut next);
         if mon.converged(ch)? {
             stats.level1 = mon.iterations;
             break r_of(&xt);
@@ -494,29 +536,58 @@ pub fn eigen(
         );
         let mut mon = Monitor::new(2);
         let mut converged = false;
-        let (pz, delta) = loop {
-            let pz = &vmat * &z;
-            let q = &umat * &pz;
+        // Buffers reused over the iterations; the group's own rows of Z never change, so
+        // `next` keeps them from this copy and the iterates alternate between `z` and `next`.
+        let mut next = z.clone();
+        let mut pz = Mat::<f64>::zeros(nr, mg);
+        let mut q = Mat::<f64>::zeros(nl, mg);
+        let mut zd = Mat::<f64>::zeros(nl, mg);
+        let delta = loop {
+            matmul(
+                pz.as_mut(),
+                Accum::Replace,
+                vmat.as_ref(),
+                z.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            matmul(
+                q.as_mut(),
+                Accum::Replace,
+                umat.as_ref(),
+                pz.as_ref(),
+                1.0,
+                Par::Seq,
+            );
             let delta = Mat::<f64>::from_fn(mg, mg, |r, c| {
                 q[(g[r], c)] + if r == c { p.d[g[r]] - dg } else { 0.0 }
             });
             if converged {
                 // Products of the final Z.
-                break (pz, delta);
+                break delta;
             }
-            let zd = &z * &delta;
-            let mut next = z.clone();
-            for i in 0..nl {
-                if p.group_of[i] == gi {
-                    continue;
-                }
-                let den = p.d[i] - dg;
-                for c in 0..mg {
-                    next[(i, c)] = (zd[(i, c)] - q[(i, c)]) / den;
+            matmul(
+                zd.as_mut(),
+                Accum::Replace,
+                z.as_ref(),
+                delta.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            for c in 0..mg {
+                let (nc, zc, qc) = (
+                    next.col_as_slice_mut(c),
+                    zd.col_as_slice(c),
+                    q.col_as_slice(c),
+                );
+                for i in 0..nl {
+                    if p.group_of[i] != gi {
+                        nc[i] = (zc[i] - qc[i]) / (p.d[i] - dg);
+                    }
                 }
             }
             let ch = change(&next, &z);
-            z = next;
+            std::mem::swap(&mut z, &mut next);
             converged = mon.converged(ch)?;
         };
         stats.level2.push(mon.iterations);
@@ -524,16 +595,24 @@ pub fn eigen(
         // Step 3: Yh_g with (R - d_g I) Yh = Yh Delta - A0L Z_g (A0L Z_g = P in nz_rows).
         let mut yh = warm.map_or_else(|| Mat::<f64>::zeros(n0, mg), |w| w.yh[gi].clone());
         let mut mon = Monitor::new(3);
+        let mut rhs = Mat::<f64>::zeros(n0, mg);
         loop {
-            let mut rhs = &yh * &delta;
+            matmul(
+                rhs.as_mut(),
+                Accum::Replace,
+                yh.as_ref(),
+                delta.as_ref(),
+                1.0,
+                Par::Seq,
+            );
             for (k, &row) in nz_rows.iter().enumerate() {
                 for c in 0..mg {
                     rhs[(row, c)] -= pz[(k, c)];
                 }
             }
-            let next = lus[gi].solve(&rhs);
-            let ch = change(&next, &yh);
-            yh = next;
+            lus[gi].solve_in_place(rhs.as_mut());
+            let ch = change(&rhs, &yh);
+            std::mem::swap(&mut yh, &mut rhs);
             if mon.converged(ch)? {
                 break;
             }

@@ -61,6 +61,67 @@ pub fn mac(a: &[C], b: &[C]) -> f64 {
     re * re + im * im
 }
 
+/// Unit eigenvectors stored for the MAC: row j holds vector j as (re, im) pairs and, beside it,
+/// the same vector times i, (-im, re). With a and b flattened so, Re(a^H b) = a . b and
+/// Im(a^H b) = (i a) . b, so one MAC is two real dot products over contiguous memory
+/// ([`flexair_aero::kernel::dot_pair`], vectorised at run time), several times faster than the
+/// complex sum over pairs.
+#[derive(Debug, Clone, Default)]
+pub struct Shapes {
+    len: usize,
+    flat: Vec<f64>,
+    turned: Vec<f64>,
+}
+
+impl Shapes {
+    /// From vectors of equal length `vecs[0].len()`.
+    pub fn new(vecs: &[Vec<C>]) -> Self {
+        let len = vecs.first().map_or(0, |v| v.len());
+        let mut flat = vec![0.0; 2 * len * vecs.len()];
+        let mut turned = vec![0.0; 2 * len * vecs.len()];
+        for ((v, f), t) in vecs
+            .iter()
+            .zip(flat.chunks_exact_mut(2 * len.max(1)))
+            .zip(turned.chunks_exact_mut(2 * len.max(1)))
+        {
+            assert_eq!(v.len(), len, "Shapes::new: vectors of different lengths");
+            for ((&(re, im), f), t) in v
+                .iter()
+                .zip(f.chunks_exact_mut(2))
+                .zip(t.chunks_exact_mut(2))
+            {
+                f[0] = re;
+                f[1] = im;
+                t[0] = -im;
+                t[1] = re;
+            }
+        }
+        Self { len, flat, turned }
+    }
+    /// Number of vectors.
+    pub fn count(&self) -> usize {
+        self.flat.len().checked_div(2 * self.len).unwrap_or(0)
+    }
+    /// Vector `j` as (re, im) pairs.
+    pub fn vector(&self, j: usize) -> Vec<C> {
+        self.row(&self.flat, j)
+            .chunks_exact(2)
+            .map(|c| (c[0], c[1]))
+            .collect()
+    }
+    fn row<'a>(&self, data: &'a [f64], j: usize) -> &'a [f64] {
+        &data[2 * self.len * j..2 * self.len * (j + 1)]
+    }
+    /// MAC of vector `j` of `self` with vector `k` of `other` (unit vectors).
+    #[inline]
+    pub fn mac(&self, j: usize, other: &Shapes, k: usize) -> f64 {
+        let b = other.row(&other.flat, k);
+        let (re, im) =
+            flexair_aero::kernel::dot_pair(self.row(&self.flat, j), self.row(&self.turned, j), b);
+        re * re + im * im
+    }
+}
+
 // Moduli by sqrt(re^2 + im^2) rather than hypot (several times slower, and the sweep computes
 // n^2 distances per point); eigenvalues of a state matrix are far from overflow.
 #[inline]
@@ -78,7 +139,13 @@ pub fn distance(a: C, b: C, floor: f64) -> f64 {
 /// Cost of continuing (a, la) with (b, lb).
 #[inline]
 pub fn cost(a: &[C], la: C, b: &[C], lb: C, floor: f64) -> f64 {
-    (1.0 - mac(a, b)).max(0.0) + 0.5 * distance(la, lb, floor).min(1.0)
+    cost_with(mac(a, b), la, lb, floor)
+}
+
+/// Cost of continuing la with lb when their vectors have the MAC `mac`.
+#[inline]
+fn cost_with(mac: f64, la: C, lb: C, floor: f64) -> f64 {
+    (1.0 - mac).max(0.0) + 0.5 * distance(la, lb, floor).min(1.0)
 }
 
 /// Scale floor for relative distances: 1e-6 of the spectral radius (at least 1e-9).
@@ -89,8 +156,27 @@ pub fn floor_of(vals: &[C]) -> f64 {
 /// Assignment of previous tracks (values `pv`, unit vectors `pvec`) to new eigenvalues
 /// (`nv`, unit vectors `nvec`): `perm[t]` is the index of the new eigenvalue continuing track t.
 pub fn assign(pv: &[C], pvec: &[Vec<C>], nv: &[C], nvec: &[Vec<C>]) -> Vec<usize> {
+    let rows: Vec<usize> = (0..pv.len()).collect();
+    assign_shapes(pv, &Shapes::new(pvec), &rows, nv, &Shapes::new(nvec))
+}
+
+/// [`assign`] with the vectors as [`Shapes`]: track t has vector `prow[t]` of `pshapes`, new
+/// eigenvalue j vector j of `nshapes`.
+pub fn assign_shapes(
+    pv: &[C],
+    pshapes: &Shapes,
+    prow: &[usize],
+    nv: &[C],
+    nshapes: &Shapes,
+) -> Vec<usize> {
     let n = pv.len();
-    debug_assert_eq!(nv.len(), n);
+    assert!(
+        nv.len() == n && prow.len() == n && nshapes.count() == n,
+        "assign_shapes: {n} tracks, {} eigenvalues, {} rows, {} vectors",
+        nv.len(),
+        prow.len(),
+        nshapes.count()
+    );
     let floor = floor_of(pv).max(floor_of(nv));
     let k = CANDIDATES.min(n);
     let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(n * k);
@@ -121,7 +207,8 @@ pub fn assign(pv: &[C], pvec: &[Vec<C>], nv: &[C], nvec: &[Vec<C>]) -> Vec<usize
             dist.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
         }
         for &(_, j) in &dist[..k] {
-            pairs.push((cost(&pvec[t], pv[t], &nvec[j], nv[j], floor), t, j));
+            let mac = pshapes.mac(prow[t], nshapes, j);
+            pairs.push((cost_with(mac, pv[t], nv[j], floor), t, j));
         }
     }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
@@ -407,6 +494,33 @@ mod tests {
                 "n = {n}"
             );
         }
+    }
+
+    #[test]
+    fn shapes_give_the_mac_and_the_vectors_back() {
+        let vecs: Vec<Vec<C>> = (0..5)
+            .map(|k| {
+                let v: Vec<C> = (0..13)
+                    .map(|i| {
+                        (
+                            (0.3 * (i * k) as f64).sin(),
+                            (0.7 * i as f64 + k as f64).cos(),
+                        )
+                    })
+                    .collect();
+                normalized(&v)
+            })
+            .collect();
+        let s = Shapes::new(&vecs);
+        assert_eq!(s.count(), 5);
+        for j in 0..5 {
+            assert_eq!(s.vector(j), vecs[j]);
+            for k in 0..5 {
+                let want = mac(&vecs[j], &vecs[k]);
+                assert!((s.mac(j, &s, k) - want).abs() <= 1e-14, "{j} {k}");
+            }
+        }
+        assert_eq!(Shapes::new(&[]).count(), 0);
     }
 
     #[test]

@@ -15,28 +15,14 @@ pub fn central_jacobian(
     jac: &mut [f64],
     work: &mut [f64],
 ) {
-    let n = z.len();
-    let (zp, rest) = work.split_at_mut(n);
-    let (fp, rest) = rest.split_at_mut(m);
-    let fm = &mut rest[..m];
-    zp.copy_from_slice(z);
-    for j in 0..n {
-        let h = step * z[j].abs().max(scale[j]);
-        zp[j] = z[j] + h;
-        f(zp, fp);
-        zp[j] = z[j] - h;
-        f(zp, fm);
-        zp[j] = z[j];
-        for i in 0..m {
-            jac[i * n + j] = (fp[i] - fm[i]) / (2.0 * h);
-        }
-    }
+    mixed_jacobian(f, z, scale, step, &[], 0.0, m, jac, work);
 }
 
 /// Like [`central_jacobian`], but the columns with `affine[j]` set, in which `f` is known to be
 /// affine, by one forward difference (f(z + h_j e_j) - f(z)) / h_j with
 /// h_j = `affine_step` max(|z_j|, scale_j): exact up to rounding, O(eps / h), for such a column,
-/// and one evaluation instead of two. `work` must hold `n + 3 m` values.
+/// and one evaluation instead of two. Columns past the end of `affine` are central. `work` must
+/// hold `n + 2 m` values, `n + 3 m` if any column is affine.
 #[allow(clippy::too_many_arguments)]
 pub fn mixed_jacobian(
     f: &mut dyn FnMut(&[f64], &mut [f64]),
@@ -53,13 +39,18 @@ pub fn mixed_jacobian(
     let (zp, rest) = work.split_at_mut(n);
     let (fp, rest) = rest.split_at_mut(m);
     let (fm, rest) = rest.split_at_mut(m);
-    let f0 = &mut rest[..m];
     zp.copy_from_slice(z);
-    if affine.iter().any(|&a| a) {
+    let any_affine = affine.iter().any(|&a| a);
+    let f0 = if any_affine {
+        &mut rest[..m]
+    } else {
+        &mut rest[..0]
+    };
+    if any_affine {
         f(zp, f0);
     }
     for j in 0..n {
-        if affine[j] {
+        if affine.get(j) == Some(&true) {
             let h = affine_step * z[j].abs().max(scale[j]);
             zp[j] = z[j] + h;
             f(zp, fp);

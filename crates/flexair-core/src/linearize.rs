@@ -198,8 +198,11 @@ pub fn linearize(eval: &mut Evaluator, x0: &[f64], u0: &[f64]) -> Result<LinearM
     };
     if n > LARGE {
         // The lag states enter f and h affinely (module docs): one forward difference each.
-        let lags = &model.blocks.lags;
-        let affine: Vec<bool> = (0..n).map(|j| lags.contains(&(j + 1))).collect();
+        // Past the Euler angles, linear state j is full state j + 1 (one quaternion entry less).
+        let (lags, q0) = (&model.blocks.lags, model.blocks.quat.start);
+        let affine: Vec<bool> = (0..n)
+            .map(|j| j >= q0 + 3 && lags.contains(&(j + 1)))
+            .collect();
         mixed_jacobian(
             &mut fx,
             &xl0,
@@ -317,6 +320,9 @@ pub fn modal_analysis(model: &Model, lin: &LinearModel) -> Result<Vec<ModeInfo>,
 
 /// [`modal_analysis`] from eigenpairs of `lin.a` already computed (`vecs[k]` the unit right
 /// eigenvector of `vals[k]`, in the order of `lin.states`).
+///
+/// # Panics
+/// If there are not `lin.n()` eigenpairs of `lin.n()` entries each.
 pub fn modal_analysis_of(
     model: &Model,
     lin: &LinearModel,
@@ -324,6 +330,13 @@ pub fn modal_analysis_of(
     vecs: &[Vec<Complex>],
 ) -> Vec<ModeInfo> {
     let n = vals.len();
+    assert!(
+        n == lin.n() && vecs.len() == n && vecs.iter().all(|v| v.len() == n),
+        "modal_analysis_of: {} eigenvalues and {} vectors for {} states",
+        n,
+        vecs.len(),
+        lin.n()
+    );
     let ix = |name: &str| lin.states.index(name);
     let vt = lin.y0[crate::model::out::AIRSPEED].max(1.0);
     let mut groups = Vec::new();

@@ -857,18 +857,21 @@ fn closed_loop_labels(
     let cv: Vec<Vec<C>> = ev.vecs.iter().map(|v| restrict(v, true)).collect();
     let ov: Vec<Vec<C>> = oev.vecs.iter().map(|v| restrict(v, false)).collect();
     let n = cv.len();
+    let no = ov.len();
+    // All n x n MACs (hundreds of thousands at 606 states) by the tracking's kernel.
+    let (cs, os) = (track::Shapes::new(&cv), track::Shapes::new(&ov));
     let floor = track::floor_of(&ev.vals);
     let mut c = vec![0.9; n * n];
     for i in 0..n {
-        for j in 0..ov.len().min(n) {
-            c[i * n + j] = track::cost(&cv[i], ev.vals[i], &ov[j], oev.vals[j], floor);
+        for j in 0..no.min(n) {
+            c[i * n + j] = track::cost_with(cs.mac(i, &os, j), ev.vals[i], oev.vals[j], floor);
         }
     }
     let h = track::hungarian(&c, n);
     Ok((0..n)
         .map(|i| {
             let j = h[i];
-            if j < ov.len() && c[i * n + j] < 0.9 {
+            if j < no && c[i * n + j] < 0.9 {
                 olab[j].clone()
             } else {
                 own[i].clone()

@@ -40,7 +40,7 @@
 //! dense decomposition. A warm start ([`Warm`], the solution at a nearby flight condition)
 //! saves iterations along a sweep.
 
-use super::track::C;
+use super::track::{C, normalize};
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::{Accum, Mat, Par};
@@ -167,12 +167,7 @@ struct Partition {
 /// Unit vector in the analysed order from its entries by (block, position) (`Partition::place`).
 fn assemble(place: &[(bool, usize)], entry: impl Fn(bool, usize) -> C) -> Vec<C> {
     let mut v: Vec<C> = place.iter().map(|&(l, i)| entry(l, i)).collect();
-    let norm = v.iter().map(|c| c.0 * c.0 + c.1 * c.1).sum::<f64>().sqrt();
-    if norm > 0.0 {
-        for c in &mut v {
-            *c = (c.0 / norm, c.1 / norm);
-        }
-    }
+    normalize(&mut v);
     v
 }
 

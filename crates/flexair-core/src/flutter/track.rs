@@ -25,36 +25,26 @@ pub const CANDIDATES: usize = 10;
 
 /// Unit-length copy of a complex vector.
 pub fn normalized(v: &[C]) -> Vec<C> {
+    let mut v = v.to_vec();
+    normalize(&mut v);
+    v
+}
+
+/// Scale a complex vector to unit length (a zero vector stays zero).
+pub fn normalize(v: &mut [C]) {
     let n = v.iter().map(|(a, b)| a * a + b * b).sum::<f64>().sqrt();
     if n > 0.0 {
-        v.iter().map(|(a, b)| (a / n, b / n)).collect()
-    } else {
-        v.to_vec()
+        for c in v {
+            *c = (c.0 / n, c.1 / n);
+        }
     }
 }
 
-/// MAC of two unit vectors.
-#[inline]
+/// MAC of two unit vectors (the plain sum; the sweep's tracking uses [`Shapes`]).
 pub fn mac(a: &[C], b: &[C]) -> f64 {
-    // sum conj(x) y with four independent partial sums (the compiler does not reorder a
-    // floating-point reduction by itself; this one vectorises).
-    let mut re = [0.0; 4];
-    let mut im = [0.0; 4];
-    let n = a.len().min(b.len());
-    let m = n - n % 4;
-    let (ac, ar, bc, br) = (&a[..m], &a[m..n], &b[..m], &b[m..n]);
-    for (xs, ys) in ac.chunks_exact(4).zip(bc.chunks_exact(4)) {
-        for k in 0..4 {
-            let (x, y) = (xs[k], ys[k]);
-            re[k] += x.0 * y.0 + x.1 * y.1;
-            im[k] += x.0 * y.1 - x.1 * y.0;
-        }
-    }
-    let (mut re, mut im) = (
-        (re[0] + re[1]) + (re[2] + re[3]),
-        (im[0] + im[1]) + (im[2] + im[3]),
-    );
-    for (x, y) in ar.iter().zip(br) {
+    let (mut re, mut im) = (0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        // conj(x) * y
         re += x.0 * y.0 + x.1 * y.1;
         im += x.0 * y.1 - x.1 * y.0;
     }
@@ -144,7 +134,7 @@ pub fn cost(a: &[C], la: C, b: &[C], lb: C, floor: f64) -> f64 {
 
 /// Cost of continuing la with lb when their vectors have the MAC `mac`.
 #[inline]
-fn cost_with(mac: f64, la: C, lb: C, floor: f64) -> f64 {
+pub fn cost_with(mac: f64, la: C, lb: C, floor: f64) -> f64 {
     (1.0 - mac).max(0.0) + 0.5 * distance(la, lb, floor).min(1.0)
 }
 
@@ -475,7 +465,7 @@ mod tests {
     }
 
     #[test]
-    fn mac_equals_the_plain_sum() {
+    fn shapes_mac_equals_the_plain_sum() {
         for n in 0..11 {
             let a: Vec<C> = (0..n)
                 .map(|i| (0.3 * i as f64 - 1.0, 0.7 - 0.2 * i as f64))
@@ -489,8 +479,16 @@ mod tests {
                 im += x.0 * y.1 - x.1 * y.0;
             }
             let want = re * re + im * im;
+            let (sa, sb) = (
+                Shapes::new(std::slice::from_ref(&a)),
+                Shapes::new(std::slice::from_ref(&b)),
+            );
             assert!(
                 (mac(&a, &b) - want).abs() <= 1e-12 * want.max(1.0),
+                "n = {n}"
+            );
+            assert!(
+                (sa.mac(0, &sb, 0) - want).abs() <= 1e-12 * want.max(1.0),
                 "n = {n}"
             );
         }

@@ -6,6 +6,11 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}"
 export OPENBLAS_NUM_THREADS=1
+# A one-off build gains nothing from incremental state, which costs gigabytes of disk.
+export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
+
+echo "== Disk before the build"
+df -h "$CARGO_TARGET_DIR" 2>/dev/null || df -h .
 
 echo "== Rust tests"
 cargo test --workspace --all-targets
@@ -23,6 +28,9 @@ if [ -f crates/flexair-py/pyproject.toml ]; then
   (cd crates/flexair-py && VIRTUAL_ENV="$root/.venv" PATH="$root/.venv/bin:$PATH" \
     "$root/.venv/bin/maturin" develop --quiet)
 fi
+
+echo "== Disk after the build"
+du -sh "$CARGO_TARGET_DIR" 2>/dev/null || true
 
 echo "== Python tests"
 FLEXAIR_BIN="$CARGO_TARGET_DIR/debug/flexair" .venv/bin/python -m pytest -q tests/python

@@ -105,6 +105,12 @@ impl QuasiSteadyGaf {
         self.a[k.min(2)].as_row_major()
     }
 
+    /// out += alpha A_k x, k in 0..3 (one term of [`Self::apply_into`]).
+    #[inline]
+    pub fn term_into(&self, k: usize, x: &[f64], alpha: f64, out: &mut [f64]) {
+        self.a[k.min(2)].gemv(x, alpha, true, &mut out[..self.rows]);
+    }
+
     /// out = qbar (A0 xi + (b/V) A1 xi_dot + (b/V)^2 A2 xi_ddot).
     #[inline]
     pub fn apply(

@@ -173,24 +173,46 @@ struct Columns<'a> {
 
 const MAX_VECTORS: usize = 8;
 
-/// sum_c x_c A[:, c] over the padded column-major copy, `NV` vectors per column.
+/// One column of the sweep: acc += x_c A[:, c] (skipped for x_c = 0).
 #[inline(always)]
-fn sweep<S: Simd, const NV: usize>(simd: S, m: &Dense, x: &[f64]) -> [S::f64s; MAX_VECTORS] {
+fn column<S: Simd, const NV: usize>(simd: S, acc: &mut [S::f64s; NV], col: &[f64], xc: f64) {
+    if xc == 0.0 {
+        return;
+    }
+    let xb = simd.splat_f64s(xc);
+    let (col, _) = S::as_simd_f64s(col);
+    for (a, v) in acc.iter_mut().zip(&col[..NV]) {
+        *a = simd.mul_add_f64s(*v, xb, *a);
+    }
+}
+
+/// sum_c x_c A[:, c] over the padded column-major copy into `buf`, `NV` vectors per column
+/// and `K` independent accumulator sets (column c goes to set c mod K), so that consecutive
+/// columns do not wait on each other's fused multiply-add latency.
+#[inline(always)]
+fn sweep<S: Simd, const NV: usize, const K: usize>(simd: S, m: &Dense, x: &[f64], buf: &mut [f64]) {
     let zero = simd.splat_f64s(0.0);
-    let mut acc = [zero; NV];
-    for (col, &xc) in m.col_major.chunks_exact(m.padded).zip(&x[..m.cols]) {
-        if xc == 0.0 {
-            continue;
-        }
-        let xb = simd.splat_f64s(xc);
-        let (col, _) = S::as_simd_f64s(col);
-        for (a, v) in acc.iter_mut().zip(&col[..NV]) {
-            *a = simd.mul_add_f64s(*v, xb, *a);
+    let mut acc = [[zero; NV]; K];
+    let p = m.padded;
+    let cols = m.col_major.chunks_exact(p * K);
+    let xs = x[..m.cols].chunks_exact(K);
+    let (rest_cols, rest_x) = (cols.remainder(), xs.remainder());
+    for (group, xg) in cols.zip(xs) {
+        for (k, a) in acc.iter_mut().enumerate() {
+            column::<S, NV>(simd, a, &group[k * p..(k + 1) * p], xg[k]);
         }
     }
-    let mut out = [zero; MAX_VECTORS];
-    out[..NV].copy_from_slice(&acc);
-    out
+    for (col, &xc) in rest_cols.chunks_exact(p).zip(rest_x) {
+        column::<S, NV>(simd, &mut acc[0], col, xc);
+    }
+    let (bv, _) = S::as_mut_simd_f64s(&mut buf[..p]);
+    for (v, b) in bv.iter_mut().enumerate() {
+        let mut sum = acc[0][v];
+        for a in &acc[1..] {
+            sum = simd.add_f64s(sum, a[v]);
+        }
+        *b = sum;
+    }
 }
 
 impl WithSimd for Columns<'_> {
@@ -205,25 +227,19 @@ impl WithSimd for Columns<'_> {
             accumulate,
             y,
         } = self;
-        let p = m.padded;
-        let nv = (p / 8) * S::as_simd_f64s(&[0.0; 8]).0.len();
-        // The vector count as a constant, so the accumulators live in registers.
-        let acc = match nv {
-            1 => sweep::<S, 1>(simd, m, x),
-            2 => sweep::<S, 2>(simd, m, x),
-            3 => sweep::<S, 3>(simd, m, x),
-            4 => sweep::<S, 4>(simd, m, x),
-            5 => sweep::<S, 5>(simd, m, x),
-            6 => sweep::<S, 6>(simd, m, x),
-            7 => sweep::<S, 7>(simd, m, x),
-            _ => sweep::<S, MAX_VECTORS>(simd, m, x),
-        };
+        let nv = (m.padded / 8) * S::as_simd_f64s(&[0.0; 8]).0.len();
         let mut buf = [0.0f64; 8 * MAX_VECTORS];
-        {
-            let (bv, _) = S::as_mut_simd_f64s(&mut buf[..p]);
-            for (b, a) in bv.iter_mut().zip(&acc[..nv]) {
-                *b = *a;
-            }
+        // The vector and set counts as constants, so the accumulators live in registers
+        // (at most 8 of the 16 vector registers of AVX2).
+        match nv {
+            1 => sweep::<S, 1, 4>(simd, m, x, &mut buf),
+            2 => sweep::<S, 2, 4>(simd, m, x, &mut buf),
+            3 => sweep::<S, 3, 2>(simd, m, x, &mut buf),
+            4 => sweep::<S, 4, 2>(simd, m, x, &mut buf),
+            5 => sweep::<S, 5, 1>(simd, m, x, &mut buf),
+            6 => sweep::<S, 6, 1>(simd, m, x, &mut buf),
+            7 => sweep::<S, 7, 1>(simd, m, x, &mut buf),
+            _ => sweep::<S, MAX_VECTORS, 1>(simd, m, x, &mut buf),
         }
         for (yr, s) in y.iter_mut().zip(&buf[..m.rows]) {
             *yr = if accumulate {

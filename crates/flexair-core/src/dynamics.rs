@@ -48,7 +48,7 @@
 //! instant, so accelerometers see V', Omega' and eta''.
 
 use crate::atmosphere::{Atmosphere, G0};
-use crate::model::{Actuator, GafCol, GafRow, Lag, ModeRole, Model, SensorKind, out, var};
+use crate::model::{Actuator, Gaf, GafCol, GafRow, Lag, ModeRole, Model, SensorKind, out, var};
 use crate::ode::OdeSystem;
 use crate::small_linalg::solve_in_place;
 use nalgebra::{Matrix3, Vector3};
@@ -80,26 +80,47 @@ impl Default for Environment {
     }
 }
 
-/// Rotation matrix C_nb (body -> NED) of a quaternion (w, x, y, z), normalised.
+/// Rotation matrix C_nb (body -> NED) of a quaternion (w, x, y, z), normalised: with
+/// s = 2 / |q|^2, C = I - s [y^2 + z^2, ...] is the matrix of q / |q| (no square root).
 #[inline]
 pub fn dcm_from_quat(q: &[f64]) -> Matrix3<f64> {
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    let (w, x, y, z) = if n > 0.0 {
-        (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+    let n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+    let ((w, x, y, z), s) = if n2 > 0.0 {
+        ((q[0], q[1], q[2], q[3]), 2.0 / n2)
     } else {
-        (1.0, 0.0, 0.0, 0.0)
+        ((1.0, 0.0, 0.0, 0.0), 2.0)
     };
     Matrix3::new(
-        1.0 - 2.0 * (y * y + z * z),
-        2.0 * (x * y - w * z),
-        2.0 * (x * z + w * y),
-        2.0 * (x * y + w * z),
-        1.0 - 2.0 * (x * x + z * z),
-        2.0 * (y * z - w * x),
-        2.0 * (x * z - w * y),
-        2.0 * (y * z + w * x),
-        1.0 - 2.0 * (x * x + y * y),
+        1.0 - s * (y * y + z * z),
+        s * (x * y - w * z),
+        s * (x * z + w * y),
+        s * (x * y + w * z),
+        1.0 - s * (x * x + z * z),
+        s * (y * z - w * x),
+        s * (x * z - w * y),
+        s * (y * z + w * x),
+        1.0 - s * (x * x + y * y),
     )
+}
+
+/// [sin alpha, cos alpha, sin beta, cos beta] of alpha = atan2(w, u), beta = asin(v / V) for
+/// the air velocity (u, v, w) of magnitude `vt`, without trigonometric calls: with
+/// r = sqrt(u^2 + w^2), sin alpha = w / r, cos alpha = u / r, sin beta = v / V,
+/// cos beta = r / V. Falls back to the angles themselves where r or V vanishes.
+#[inline]
+fn wind_angle_sin_cos(v_air: &Vector3<f64>, vt: f64, alpha: f64, beta: f64) -> [f64; 4] {
+    let r = (v_air.x * v_air.x + v_air.z * v_air.z).sqrt();
+    let (sa, ca) = if r > 0.0 {
+        (v_air.z / r, v_air.x / r)
+    } else {
+        alpha.sin_cos()
+    };
+    let (sb, cb) = if vt > 1e-9 {
+        ((v_air.y / vt).clamp(-1.0, 1.0), (r / vt).min(1.0))
+    } else {
+        beta.sin_cos()
+    };
+    [sa, ca, sb, cb]
 }
 
 /// 3-2-1 Euler angles (phi, theta, psi) of C_nb.
@@ -154,6 +175,17 @@ pub struct Evaluator {
     atm: Atmosphere,
     /// Environment (wind).
     pub env: Environment,
+    w: Work,
+    /// Evaluations with the Mach number outside the GAF node grid (the nearest node is used).
+    pub outside_grid_evaluations: u64,
+    /// Newton iterations spent on residualized modes in the last evaluation.
+    pub last_residual_iterations: u32,
+}
+
+/// The scratch space of an [`Evaluator`], apart from its model so that the right-hand side
+/// borrows the model instead of cloning the `Arc` (two atomic operations per evaluation).
+#[derive(Debug, Clone)]
+struct Work {
     vars: Vec<f64>,
     eta: Vec<f64>,
     eta_dot: Vec<f64>,
@@ -177,15 +209,14 @@ pub struct Evaluator {
     u_eff: Vec<f64>,
     has_apparent_mass: bool,
     gaf_w: [(usize, f64); 2],
-    lagv: Vec<f64>,
-    lag_in: Vec<f64>,
+    /// Input of the fused GAF product ([`crate::model::GafNode::fused`]):
+    /// [xi, (b/V) xi', lag inputs (Roger z_l + xi, minimum-state z + E xi)].
+    fused_in: Vec<f64>,
+    /// Whether any node has a non-zero A2 (applied apart from the fused product).
+    has_a2: bool,
     eta_s: Vec<f64>,
     static_mat: Vec<f64>,
     snap: Snapshot,
-    /// Evaluations with the Mach number outside the GAF node grid (the nearest node is used).
-    pub outside_grid_evaluations: u64,
-    /// Newton iterations spent on residualized modes in the last evaluation.
-    pub last_residual_iterations: u32,
 }
 
 impl Evaluator {
@@ -205,40 +236,47 @@ impl Evaluator {
             .filter(|&k| matches!(model.modes[k].role, ModeRole::Dynamic { .. }))
             .collect();
         let has_apparent_mass = model.gaf.as_ref().is_some_and(|g| g.has_apparent_mass());
+        let has_a2 = model.gaf.as_ref().is_some_and(|g| {
+            g.nodes
+                .iter()
+                .any(|nd| nd.matrices.matrix(2).iter().any(|&v| v != 0.0))
+        });
         let nd = dyn_modes.len();
         let nres = res_modes.len();
         Self {
             atm: Atmosphere::new(),
             env: Environment::default(),
-            vars: vec![0.0; var::SURFACE0 + ns],
-            eta: vec![0.0; nk],
-            eta_dot: vec![0.0; nk],
-            eta_ddot: vec![0.0; nk],
-            q_gen: vec![0.0; nk],
-            q_base: vec![0.0; nk],
-            defl: vec![0.0; ns],
-            defl_dot: vec![0.0; ns],
-            defl_ddot: vec![0.0; ns],
-            thrust: vec![0.0; model.engines.len()],
-            xi: vec![0.0; nc],
-            xi_dot: vec![0.0; nc],
-            xi_ddot: vec![0.0; nc],
-            gaf_out: vec![0.0; nr],
-            res_mat: vec![0.0; nres * nres],
-            res_rhs: vec![0.0; nres],
-            mass_mat: vec![0.0; nd * nd],
-            mass_rhs: vec![0.0; nd],
-            u_eff: vec![0.0; model.n_inputs()],
-            has_apparent_mass,
-            gaf_w: [(0, 1.0), (0, 0.0)],
-            lagv: vec![0.0; nlag],
-            lag_in: vec![0.0; nc.max(nlag)],
-            eta_s: vec![0.0; nk],
-            static_mat: vec![0.0; nk * nk],
+            w: Work {
+                vars: vec![0.0; var::SURFACE0 + ns],
+                eta: vec![0.0; nk],
+                eta_dot: vec![0.0; nk],
+                eta_ddot: vec![0.0; nk],
+                q_gen: vec![0.0; nk],
+                q_base: vec![0.0; nk],
+                defl: vec![0.0; ns],
+                defl_dot: vec![0.0; ns],
+                defl_ddot: vec![0.0; ns],
+                thrust: vec![0.0; model.engines.len()],
+                xi: vec![0.0; nc],
+                xi_dot: vec![0.0; nc],
+                xi_ddot: vec![0.0; nc],
+                gaf_out: vec![0.0; nr],
+                res_mat: vec![0.0; nres * nres],
+                res_rhs: vec![0.0; nres],
+                mass_mat: vec![0.0; nd * nd],
+                mass_rhs: vec![0.0; nd],
+                u_eff: vec![0.0; model.n_inputs()],
+                has_apparent_mass,
+                gaf_w: [(0, 1.0), (0, 0.0)],
+                fused_in: vec![0.0; 2 * nc + nlag],
+                has_a2,
+                eta_s: vec![0.0; nk],
+                static_mat: vec![0.0; nk * nk],
+                res_modes,
+                dyn_modes,
+                snap: Snapshot::default(),
+            },
             outside_grid_evaluations: 0,
-            res_modes,
-            dyn_modes,
-            snap: Snapshot::default(),
             last_residual_iterations: 0,
             model,
         }
@@ -251,7 +289,7 @@ impl Evaluator {
 
     /// Modal displacements of all kept modes at the last evaluation (residualized included).
     pub fn eta(&self) -> &[f64] {
-        &self.eta
+        &self.w.eta
     }
 
     /// The initial state of the model (from its `[initial]` block) in `env`.
@@ -339,85 +377,6 @@ impl Evaluator {
         }
     }
 
-    /// Lag contributions q (D (z + xi)) (Roger: D_l = A_{l+2}; minimum-state: D and E xi),
-    /// interpolated over the nodes, added to `gaf_out`.
-    fn lag_loads(&mut self, qbar: f64) {
-        let Some(g) = self.model.gaf.as_ref() else {
-            return;
-        };
-        let (nr, nc) = (g.rows.len(), g.cols.len());
-        match &g.lag {
-            Lag::None => {}
-            Lag::Roger { roots } => {
-                let nl = roots.len() * nc;
-                for l in 0..roots.len() {
-                    for c in 0..nc {
-                        self.lag_in[l * nc + c] = self.lagv[l * nc + c] + self.xi[c];
-                    }
-                }
-                for &(ni, wi) in &self.gaf_w {
-                    if wi == 0.0 {
-                        continue;
-                    }
-                    g.nodes[ni].lag.gemv(
-                        &self.lag_in[..nl],
-                        wi * qbar,
-                        true,
-                        &mut self.gaf_out[..nr],
-                    );
-                }
-            }
-            Lag::MinimumState { r: rr, e } => {
-                let nl = rr.len();
-                for l in 0..nl {
-                    let er = &e[l * nc..(l + 1) * nc];
-                    self.lag_in[l] =
-                        self.lagv[l] + er.iter().zip(&self.xi).map(|(a, b)| a * b).sum::<f64>();
-                }
-                for &(ni, wi) in &self.gaf_w {
-                    if wi == 0.0 {
-                        continue;
-                    }
-                    g.nodes[ni].lag.gemv(
-                        &self.lag_in[..nl],
-                        wi * qbar,
-                        true,
-                        &mut self.gaf_out[..nr],
-                    );
-                }
-            }
-        }
-    }
-
-    /// Lag-state derivatives (realisation without input rates: with x_l = z_l + xi,
-    /// Roger z_l' = -(V/b) beta_l (z_l + xi), minimum-state z' = (V/b) R (z + E xi); both equal
-    /// the classical x' = (V/b)(...) x + xi' forms for constant V).
-    fn lag_derivatives(&mut self, vt: f64, dx: &mut [f64]) {
-        let Some(g) = self.model.gaf.as_ref() else {
-            return;
-        };
-        let nc = g.cols.len();
-        let vb = vt / g.semichord;
-        match &g.lag {
-            Lag::None => {}
-            Lag::Roger { roots } => {
-                for (l, beta) in roots.iter().enumerate() {
-                    for c in 0..nc {
-                        let i = l * nc + c;
-                        dx[g.lag_start + i] = -vb * beta * (self.lagv[i] + self.xi[c]);
-                    }
-                }
-            }
-            Lag::MinimumState { r, e } => {
-                for (l, rl) in r.iter().enumerate() {
-                    let er = &e[l * nc..(l + 1) * nc];
-                    let ex: f64 = er.iter().zip(&self.xi).map(|(a, b)| a * b).sum();
-                    dx[g.lag_start + l] = vb * rl * (self.lagv[l] + ex);
-                }
-            }
-        }
-    }
-
     /// Put every non-rigid subsystem at its equilibrium for the held inputs `u`: control-law
     /// states (x_1 = y / a_n, the rest zero; laws with a pure integrator are left as they are),
     /// actuators at the limited effective command u + feedback, engines at the commanded
@@ -469,14 +428,100 @@ impl Evaluator {
             Lag::Roger { roots } => {
                 for l in 0..roots.len() {
                     for c in 0..nc {
-                        x[g.lag_start + l * nc + c] = -self.xi[c];
+                        x[g.lag_start + l * nc + c] = -self.w.xi[c];
                     }
                 }
             }
             Lag::MinimumState { r, e } => {
                 for l in 0..r.len() {
                     let er = &e[l * nc..(l + 1) * nc];
-                    x[g.lag_start + l] = -er.iter().zip(&self.xi).map(|(a, b)| a * b).sum::<f64>();
+                    x[g.lag_start + l] =
+                        -er.iter().zip(&self.w.xi).map(|(a, b)| a * b).sum::<f64>();
+                }
+            }
+        }
+    }
+
+    /// Evaluate derivatives into `dx`, and optionally outputs `y` and loads.
+    pub fn eval(
+        &mut self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: &mut [f64],
+        y: Option<&mut [f64]>,
+        loads: Option<&mut [f64]>,
+    ) {
+        let (outside, iterations) =
+            self.w
+                .eval(&self.model, &self.atm, &self.env, x, u, dx, y, loads);
+        self.outside_grid_evaluations += u64::from(outside);
+        self.last_residual_iterations = iterations;
+    }
+
+    /// Derivatives, outputs and loads in one call (allocating convenience for callers that
+    /// are not in a hot loop).
+    pub fn evaluate_all(&mut self, t: f64, x: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let m = Arc::clone(&self.model);
+        let mut dx = vec![0.0; m.n_states()];
+        let mut y = vec![0.0; m.n_outputs()];
+        let mut l = vec![0.0; m.loads.len()];
+        self.eval(t, x, u, &mut dx, Some(&mut y), Some(&mut l));
+        (dx, y, l)
+    }
+}
+
+impl Work {
+    /// The lag inputs into `fused_in[2 nc..]`: Roger z_l + xi (lag l, all columns),
+    /// minimum-state z + E xi. The lag loads are q D (lag inputs) and the lag derivatives are
+    /// linear in the same inputs.
+    fn lag_inputs(&mut self, g: &Gaf, lag_x: &[f64]) {
+        let nc = g.cols.len();
+        let (xi, lag_in) = (&self.xi, &mut self.fused_in[2 * nc..]);
+        match &g.lag {
+            Lag::None => {}
+            Lag::Roger { .. } => {
+                for (li, zi) in lag_in.chunks_exact_mut(nc).zip(lag_x.chunks_exact(nc)) {
+                    for ((o, z), x) in li.iter_mut().zip(zi).zip(xi) {
+                        *o = z + x;
+                    }
+                }
+            }
+            Lag::MinimumState { e, .. } => {
+                for ((o, z), er) in lag_in.iter_mut().zip(lag_x).zip(e.chunks_exact(nc)) {
+                    *o = z + er.iter().zip(xi).map(|(a, b)| a * b).sum::<f64>();
+                }
+            }
+        }
+    }
+
+    /// Lag-state derivatives (realisation without input rates: with x_l = z_l + xi,
+    /// Roger z_l' = -(V/b) beta_l (z_l + xi), minimum-state z' = (V/b) R (z + E xi); both equal
+    /// the classical x' = (V/b)(...) x + xi' forms for constant V).
+    fn lag_derivatives(&mut self, model: &Model, vt: f64, dx: &mut [f64]) {
+        let Some(g) = model.gaf.as_ref() else {
+            return;
+        };
+        let nc = g.cols.len();
+        let vb = vt / g.semichord;
+        let lag_in = &self.fused_in[2 * nc..];
+        let d = &mut dx[g.lag_start..g.lag_start + g.n_lag_states];
+        match &g.lag {
+            Lag::None => {}
+            Lag::Roger { roots } => {
+                for ((dl, li), beta) in d
+                    .chunks_exact_mut(nc)
+                    .zip(lag_in.chunks_exact(nc))
+                    .zip(roots)
+                {
+                    for (o, v) in dl.iter_mut().zip(li) {
+                        *o = -vb * beta * v;
+                    }
+                }
+            }
+            Lag::MinimumState { r, .. } => {
+                for ((o, v), rl) in d.iter_mut().zip(lag_in).zip(r) {
+                    *o = vb * rl * v;
                 }
             }
         }
@@ -484,11 +529,10 @@ impl Evaluator {
 
     /// Quasi-static deflection eta_s of all kept modes under the current rigid and control
     /// inputs: (K - qbar A0_FF) eta_s = qbar A0_F,rigid xi (static consistency).
-    fn static_deflection(&mut self, qbar: f64) {
-        let Some(g) = self.model.gaf.as_ref() else {
+    fn static_deflection(&mut self, model: &Model, qbar: f64) {
+        let Some(g) = model.gaf.as_ref() else {
             return;
         };
-        let model = &*self.model;
         let nk = model.modes.len();
         self.static_mat.fill(0.0);
         for (k, m) in model.modes.iter().enumerate() {
@@ -508,15 +552,16 @@ impl Evaluator {
         solve_in_place(&mut self.static_mat, nk, &mut self.eta_s);
     }
 
-    /// Modal loads that depend on eta: GAF rows (all, or quasi-static A0 only) and engine
-    /// point loads. Adds rigid parts to `f`, `m` and modal parts to `q`.
+    /// Modal loads that depend on eta: GAF rows (all, with the lag states `lag_x`, or with
+    /// `None` the quasi-static A0 only) and engine point loads. Adds rigid parts to `f`, `m`
+    /// and modal parts to `q`.
     #[allow(clippy::too_many_arguments)]
     fn flexible_loads(
         &mut self,
         model: &Model,
         qbar: f64,
         airspeed: f64,
-        quasi_static_only: bool,
+        lag_x: Option<&[f64]>,
         f: &mut Vector3<f64>,
         mt: &mut Vector3<f64>,
         f_thr: &mut Vector3<f64>,
@@ -525,7 +570,15 @@ impl Evaluator {
         for v in self.q_gen.iter_mut() {
             *v = 0.0;
         }
+        let quasi_static_only = lag_x.is_none();
         if let Some(g) = &model.gaf {
+            let nc = g.cols.len();
+            // b/V of the A1 input of the fused product (0 in the quasi-static pass).
+            let bv = if airspeed > 0.0 && !quasi_static_only {
+                g.semichord / airspeed
+            } else {
+                0.0
+            };
             for (c, col) in g.cols.iter().enumerate() {
                 let (x, xd, xdd) = match *col {
                     GafCol::Alpha => (self.vars[var::ALPHA], 0.0, 0.0),
@@ -549,24 +602,32 @@ impl Evaluator {
                 self.xi[c] = x;
                 self.xi_dot[c] = if quasi_static_only { 0.0 } else { xd };
                 self.xi_ddot[c] = if quasi_static_only { 0.0 } else { xdd };
+                // Written here, not copied from xi afterwards: a block copy right after
+                // these scalar stores stalls on store forwarding.
+                self.fused_in[c] = x;
+                self.fused_in[nc + c] = bv * xd;
             }
             self.gaf_out.fill(0.0);
-            for &(ni, wi) in &self.gaf_w {
-                if wi == 0.0 {
-                    continue;
+            if let Some(lag_x) = lag_x {
+                // One product [A0 | A1 | lag] [xi; (b/V) xi'; lag inputs] per node.
+                self.lag_inputs(g, lag_x);
+                let use_a2 = self.has_a2 && bv != 0.0 && self.xi_ddot.iter().any(|v| *v != 0.0);
+                for &(ni, wi) in &self.gaf_w {
+                    if wi == 0.0 {
+                        continue;
+                    }
+                    let nd = &g.nodes[ni];
+                    nd.fused
+                        .gemv(&self.fused_in, wi * qbar, true, &mut self.gaf_out);
+                    if use_a2 {
+                        nd.matrices.term_into(
+                            2,
+                            &self.xi_ddot,
+                            wi * qbar * bv * bv,
+                            &mut self.gaf_out,
+                        );
+                    }
                 }
-                g.nodes[ni].matrices.apply_into(
-                    wi * qbar,
-                    true,
-                    airspeed,
-                    &self.xi,
-                    &self.xi_dot,
-                    &self.xi_ddot,
-                    &mut self.gaf_out,
-                );
-            }
-            if !quasi_static_only {
-                self.lag_loads(qbar);
                 if g.static_consistency {
                     // Subtract the static part of RF: A0_RF eta_s (eta_s from `static_deflection`).
                     for (r, row) in g.rows.iter().enumerate() {
@@ -579,6 +640,14 @@ impl Evaluator {
                                     qbar * g.entry(0, r, c, &self.gaf_w) * self.eta_s[k];
                             }
                         }
+                    }
+                }
+            } else {
+                for &(ni, wi) in &self.gaf_w {
+                    if wi != 0.0 {
+                        g.nodes[ni]
+                            .matrices
+                            .term_into(0, &self.xi, wi * qbar, &mut self.gaf_out);
                     }
                 }
             }
@@ -610,17 +679,21 @@ impl Evaluator {
         }
     }
 
-    /// Evaluate derivatives into `dx`, and optionally outputs `y` and loads.
-    pub fn eval(
+    /// [`Evaluator::eval`] on the scratch space: returns whether the Mach number was outside
+    /// the GAF node grid and the Newton iterations spent on residualized modes.
+    #[allow(clippy::too_many_arguments)]
+    fn eval(
         &mut self,
-        _t: f64,
+        model: &Model,
+        atm: &Atmosphere,
+        env: &Environment,
         x: &[f64],
         u: &[f64],
         dx: &mut [f64],
         y: Option<&mut [f64]>,
         loads: Option<&mut [f64]>,
-    ) {
-        let model = Arc::clone(&self.model);
+    ) -> (bool, u32) {
+        let mut outside_grid = false;
         let b = &model.blocks;
         let qv = &x[b.quat.clone()];
         let c_nb = dcm_from_quat(qv);
@@ -632,9 +705,9 @@ impl Evaluator {
             x[b.omega_b.start + 2],
         );
         let h = -x[b.pos_n.start + 2];
-        let air = self.atm.at_geometric(h);
-        let g_b = c_bn * Vector3::new(0.0, 0.0, self.env.gravity);
-        let v_air = vel - c_bn * self.env.wind_n;
+        let air = atm.at_geometric(h);
+        let g_b = c_bn * Vector3::new(0.0, 0.0, env.gravity);
+        let v_air = vel - c_bn * env.wind_n;
         let vt = v_air.norm();
         let (alpha, beta) = if vt > 1e-9 {
             (
@@ -644,7 +717,7 @@ impl Evaluator {
         } else {
             (0.0, 0.0)
         };
-        let qbar = if self.env.air {
+        let qbar = if env.air {
             0.5 * air.density * vt * vt
         } else {
             0.0
@@ -684,11 +757,7 @@ impl Evaluator {
         if let Some(g) = model.gaf.as_ref() {
             let (w, outside) = g.weights(self.vars[var::MACH]);
             self.gaf_w = w;
-            if outside {
-                self.outside_grid_evaluations += 1;
-            }
-            self.lagv
-                .copy_from_slice(&x[g.lag_start..g.lag_start + g.n_lag_states]);
+            outside_grid = outside;
         }
 
         // Rigid build-up.
@@ -697,8 +766,7 @@ impl Evaluator {
         let qs = qbar * model.area;
         let f_rr = match model.force_axes {
             crate::model::ForceAxes::Wind => {
-                let (sa, ca) = alpha.sin_cos();
-                let (sb, cb) = beta.sin_cos();
+                let [sa, ca, sb, cb] = wind_angle_sin_cos(&v_air, vt, alpha, beta);
                 let c_bw = Matrix3::new(ca * cb, -ca * sb, -sa, sb, cb, 0.0, sa * cb, -sa * sb, ca);
                 c_bw * Vector3::new(-coef[1], coef[2], -coef[0]) * qs
             }
@@ -729,10 +797,11 @@ impl Evaluator {
         let mut m_aero = m_rr;
         let mut f_thr = Vector3::zeros();
         let mut m_thr = Vector3::zeros();
-        self.last_residual_iterations = 0;
-        if !self.res_modes.is_empty() {
-            self.solve_residualized(qbar, vt);
-        }
+        let residual_iterations = if self.res_modes.is_empty() {
+            0
+        } else {
+            self.solve_residualized(model, qbar, vt)
+        };
 
         // Control laws: u_eff = u + gain (c . x_law + d y), x_law' = A x_law + B y.
         self.u_eff.copy_from_slice(u);
@@ -742,8 +811,16 @@ impl Evaluator {
             self.snap.v_air = v_air;
             self.snap.rho = air.density;
             for cl in &model.control_laws {
-                let yv =
-                    self.feedback_value(cl.signal, h, air.speed_of_sound, qbar, vt, alpha, beta);
+                let yv = self.feedback_value(
+                    model,
+                    cl.signal,
+                    h,
+                    air.speed_of_sound,
+                    qbar,
+                    vt,
+                    alpha,
+                    beta,
+                );
                 let n = cl.a.len();
                 let xs = &x[cl.state..cl.state + n];
                 let v: f64 = cl.c.iter().zip(xs).map(|(c, x)| c * x).sum::<f64>() + cl.d * yv;
@@ -810,14 +887,18 @@ impl Evaluator {
                 Vector3::zeros(),
                 Vector3::zeros(),
             );
-            self.flexible_loads(&model, qbar, vt, true, &mut a, &mut bb, &mut c, &mut d);
-            self.static_deflection(qbar);
+            self.flexible_loads(model, qbar, vt, None, &mut a, &mut bb, &mut c, &mut d);
+            self.static_deflection(model, qbar);
         }
+        let lag_x = model
+            .gaf
+            .as_ref()
+            .map_or(&x[..0], |g| &x[g.lag_start..g.lag_start + g.n_lag_states]);
         self.flexible_loads(
-            &model,
+            model,
             qbar,
             vt,
-            false,
+            Some(lag_x),
             &mut f_aero,
             &mut m_aero,
             &mut f_thr,
@@ -832,14 +913,14 @@ impl Evaluator {
                 Vector3::zeros(),
             );
             self.q_base.copy_from_slice(&self.q_gen);
-            self.flexible_loads(&model, qbar, vt, true, &mut a, &mut bb, &mut c, &mut d);
+            self.flexible_loads(model, qbar, vt, None, &mut a, &mut bb, &mut c, &mut d);
             for &k in &self.res_modes {
                 self.q_base[k] = self.q_gen[k];
             }
             self.q_gen.copy_from_slice(&self.q_base);
         }
 
-        self.lag_derivatives(vt, dx);
+        self.lag_derivatives(model, vt, dx);
 
         // Modal accelerations of dynamic modes.
         let nd = self.dyn_modes.len();
@@ -942,7 +1023,7 @@ impl Evaluator {
             m_thrust: m_thr,
         };
         if let Some(y) = y {
-            self.write_outputs(h, air.speed_of_sound, qbar, vt, alpha, beta, y);
+            self.write_outputs(model, h, air.speed_of_sound, qbar, vt, alpha, beta, y);
         }
         if let Some(l) = loads {
             let s = &self.snap;
@@ -952,11 +1033,12 @@ impl Evaluator {
             l[9..12].copy_from_slice(s.m_thrust.as_slice());
             l[12..12 + self.q_gen.len()].copy_from_slice(&self.q_gen);
         }
+        (outside_grid, residual_iterations)
     }
 
     /// Newton solve of M w^2 eta_r = Q_r(eta_r) (quasi-static aero plus point loads).
-    fn solve_residualized(&mut self, qbar: f64, vt: f64) {
-        let model = Arc::clone(&self.model);
+    /// Returns the iterations taken.
+    fn solve_residualized(&mut self, model: &Model, qbar: f64, vt: f64) -> u32 {
         let mut dummy = (
             Vector3::zeros(),
             Vector3::zeros(),
@@ -965,10 +1047,10 @@ impl Evaluator {
         );
         for it in 0..6 {
             self.flexible_loads(
-                &model,
+                model,
                 qbar,
                 vt,
-                true,
+                None,
                 &mut dummy.0,
                 &mut dummy.1,
                 &mut dummy.2,
@@ -984,27 +1066,26 @@ impl Evaluator {
                 norm = norm.max(r.abs());
                 scale = scale.max(self.q_gen[k].abs()).max(kk * self.eta[k].abs());
             }
-            self.last_residual_iterations = it;
             if it > 0 && norm <= 1e-12 * scale.max(1e-300) {
-                return;
+                return it;
             }
             // The solve overwrites the Jacobian: assemble it each iteration.
-            self.rebuild_res_jacobian(qbar);
+            self.rebuild_res_jacobian(model, qbar);
             let nr = self.res_modes.len();
             if !solve_in_place(&mut self.res_mat, nr, &mut self.res_rhs) {
-                return;
+                return it;
             }
             for (a, &k) in self.res_modes.iter().enumerate() {
                 self.eta[k] += self.res_rhs[a];
             }
         }
+        5
     }
 
     /// Jacobian of K eta_r - Q_r(eta_r): K - qbar A0 (residualized block) minus the engine
     /// terms dQ_k/deta_j = T phi_k . (psi_j x C_fix a) of the elastically turned thrust. Q_r is
     /// affine in eta_r, so Newton converges in one step.
-    fn rebuild_res_jacobian(&mut self, qbar: f64) {
-        let model = &*self.model;
+    fn rebuild_res_jacobian(&mut self, model: &Model, qbar: f64) {
         let nr = self.res_modes.len();
         self.res_mat.fill(0.0);
         for (a, &k) in self.res_modes.iter().enumerate() {
@@ -1042,6 +1123,7 @@ impl Evaluator {
     #[allow(clippy::too_many_arguments)]
     fn feedback_value(
         &self,
+        model: &Model,
         sig: crate::model::FeedbackSignal,
         h: f64,
         a_sound: f64,
@@ -1051,7 +1133,6 @@ impl Evaluator {
         beta: f64,
     ) -> f64 {
         use crate::model::FeedbackSignal;
-        let model = &*self.model;
         let s = &self.snap;
         match sig {
             FeedbackSignal::Standard(i) => match i {
@@ -1115,6 +1196,7 @@ impl Evaluator {
     #[allow(clippy::too_many_arguments)]
     fn write_outputs(
         &self,
+        model: &Model,
         h: f64,
         a_sound: f64,
         qbar: f64,
@@ -1123,7 +1205,6 @@ impl Evaluator {
         beta: f64,
         y: &mut [f64],
     ) {
-        let model = &*self.model;
         let s = &self.snap;
         let e = euler_from_dcm(&s.c_nb);
         let v_n = s.c_nb * s.vel;
@@ -1208,17 +1289,6 @@ impl Evaluator {
             }
         }
     }
-
-    /// Derivatives, outputs and loads in one call (allocating convenience for callers that
-    /// are not in a hot loop).
-    pub fn evaluate_all(&mut self, t: f64, x: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let m = Arc::clone(&self.model);
-        let mut dx = vec![0.0; m.n_states()];
-        let mut y = vec![0.0; m.n_outputs()];
-        let mut l = vec![0.0; m.loads.len()];
-        self.eval(t, x, u, &mut dx, Some(&mut y), Some(&mut l));
-        (dx, y, l)
-    }
 }
 
 impl OdeSystem for Evaluator {
@@ -1230,5 +1300,86 @@ impl OdeSystem for Evaluator {
     }
     fn rhs(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
         self.eval(t, x, u, dx, None, None);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic pseudo-random numbers in [-1, 1) (a 64-bit LCG).
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    #[test]
+    fn wind_angle_sin_cos_equals_the_trigonometric_functions() {
+        let mut seed = 7;
+        // Every quadrant of alpha, both signs of beta, and the degenerate directions.
+        let mut cases: Vec<Vector3<f64>> = (0..2000)
+            .map(|_| Vector3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) * 300.0)
+            .collect();
+        cases.extend([
+            Vector3::new(0.0, 50.0, 0.0),
+            Vector3::new(0.0, -50.0, 0.0),
+            Vector3::new(-0.0, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(-80.0, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, -80.0),
+        ]);
+        for v in cases {
+            let vt = v.norm();
+            let (alpha, beta) = if vt > 1e-9 {
+                (v.z.atan2(v.x), (v.y / vt).clamp(-1.0, 1.0).asin())
+            } else {
+                (0.0, 0.0)
+            };
+            let got = wind_angle_sin_cos(&v, vt, alpha, beta);
+            let (sa, ca) = alpha.sin_cos();
+            let (sb, cb) = beta.sin_cos();
+            // cos(asin(s)) itself loses digits as |s| -> 1 (a few 1e-16 here): the tolerance
+            // is rounding, any wrong sign or swapped term is O(1).
+            for (g, e) in got.iter().zip([sa, ca, sb, cb]) {
+                assert!(
+                    (g - e).abs() <= 1e-14,
+                    "{v:?}: {got:?} vs {:?}",
+                    [sa, ca, sb, cb]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn dcm_of_an_unnormalised_quaternion_is_that_of_the_unit_quaternion() {
+        let mut seed = 11;
+        for _ in 0..500 {
+            let q = [
+                lcg(&mut seed),
+                lcg(&mut seed),
+                lcg(&mut seed),
+                lcg(&mut seed),
+            ];
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let (w, x, y, z) = (q[0] / n, q[1] / n, q[2] / n, q[3] / n);
+            // The textbook matrix of a unit quaternion (Stevens & Lewis, eq. 1.8-16).
+            let expected = Matrix3::new(
+                w * w + x * x - y * y - z * z,
+                2.0 * (x * y - w * z),
+                2.0 * (x * z + w * y),
+                2.0 * (x * y + w * z),
+                w * w - x * x + y * y - z * z,
+                2.0 * (y * z - w * x),
+                2.0 * (x * z - w * y),
+                2.0 * (y * z + w * x),
+                w * w - x * x - y * y + z * z,
+            );
+            let c = dcm_from_quat(&q);
+            assert!((c - expected).abs().max() < 1e-14, "{q:?}");
+            assert!((c * c.transpose() - Matrix3::identity()).abs().max() < 1e-14);
+        }
+        assert_eq!(dcm_from_quat(&[0.0; 4]), Matrix3::identity());
     }
 }

@@ -118,29 +118,77 @@ impl Integrator for ExplicitRk {
         let tab = self.tableau;
         let s = tab.stages;
         for i in 0..s {
-            self.xs.copy_from_slice(x);
+            let (done, rest) = self.k.split_at_mut(i * n);
+            let ki = &mut rest[..n];
+            // The stage state x + h sum_j a_ij k_j, formed in one pass from the first non-zero
+            // a_ij (no block copy of x: a copy right after the previous step's stores of x
+            // stalls on store forwarding). A stage with no non-zero a_ij evaluates at x.
+            let mut first = true;
             for j in 0..i {
                 let a = tab.a[i * s + j];
-                if a != 0.0 {
-                    let kj = &self.k[j * n..(j + 1) * n];
+                if a == 0.0 {
+                    continue;
+                }
+                let ha = h * a;
+                let kj = &done[j * n..(j + 1) * n];
+                if first {
+                    for ((xs, xv), k) in self.xs.iter_mut().zip(&*x).zip(kj) {
+                        *xs = xv + ha * k;
+                    }
+                    first = false;
+                } else {
                     for (xs, k) in self.xs.iter_mut().zip(kj) {
-                        *xs += h * a * k;
+                        *xs += ha * k;
                     }
                 }
             }
-            let (_, ki) = self.k.split_at_mut(i * n);
-            sys.rhs(t + tab.c[i] * h, &self.xs, u, &mut ki[..n]);
+            let xs = if first { &*x } else { &self.xs[..] };
+            sys.rhs(t + tab.c[i] * h, xs, u, ki);
         }
-        for i in 0..s {
-            let b = h * tab.b[i];
-            let ki = &self.k[i * n..(i + 1) * n];
-            for (x, k) in x.iter_mut().zip(ki) {
-                *x += b * k;
+        // x += (h b_i) k_i for i = 0, 1, ... in that order, up to four stages per pass (the
+        // same sums as one pass per stage), with the finiteness check of the result folded in.
+        let mut bad = false;
+        let mut i = 0;
+        while i < s {
+            let m = (s - i).min(4);
+            let hb = |j: usize| h * tab.b[i + j];
+            let kk = |j: usize| &self.k[(i + j) * n..(i + j + 1) * n];
+            match m {
+                4 => {
+                    let (b0, b1, b2, b3) = (hb(0), hb(1), hb(2), hb(3));
+                    let zipped = x.iter_mut().zip(kk(0)).zip(kk(1)).zip(kk(2)).zip(kk(3));
+                    for ((((x, k0), k1), k2), k3) in zipped {
+                        *x = *x + b0 * k0 + b1 * k1 + b2 * k2 + b3 * k3;
+                        bad |= super::implicit::non_finite_bits(*x);
+                    }
+                }
+                3 => {
+                    let (b0, b1, b2) = (hb(0), hb(1), hb(2));
+                    for (((x, k0), k1), k2) in x.iter_mut().zip(kk(0)).zip(kk(1)).zip(kk(2)) {
+                        *x = *x + b0 * k0 + b1 * k1 + b2 * k2;
+                        bad |= super::implicit::non_finite_bits(*x);
+                    }
+                }
+                2 => {
+                    let (b0, b1) = (hb(0), hb(1));
+                    for ((x, k0), k1) in x.iter_mut().zip(kk(0)).zip(kk(1)) {
+                        *x = *x + b0 * k0 + b1 * k1;
+                        bad |= super::implicit::non_finite_bits(*x);
+                    }
+                }
+                _ => {
+                    let b0 = hb(0);
+                    for (x, k0) in x.iter_mut().zip(kk(0)) {
+                        *x += b0 * k0;
+                        bad |= super::implicit::non_finite_bits(*x);
+                    }
+                }
             }
+            i += m;
         }
         self.stats.steps += 1;
         self.stats.rhs_evals += s as u64;
-        if x.iter().any(|v| !v.is_finite()) {
+        if bad {
             return Err(Error::NonFiniteState {
                 time: t + h,
                 solver: tab.name.to_string(),

@@ -127,19 +127,31 @@ pub(crate) fn check_args(
             format!("must be finite and >= 0, got {h}"),
         ));
     }
-    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-        return Err(Error::invalid(
-            "state vector",
-            format!("entry {i} is not finite ({})", x[i]),
-        ));
-    }
-    if let Some(i) = u.iter().position(|v| !v.is_finite()) {
-        return Err(Error::invalid(
-            "input vector",
-            format!("entry {i} is not finite ({})", u[i]),
-        ));
+    for (v, what) in [(x, "state vector"), (u, "input vector")] {
+        if !all_finite(v) {
+            let i = v.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            return Err(Error::invalid(
+                what,
+                format!("entry {i} is not finite ({})", v[i]),
+            ));
+        }
     }
     Ok(h > 0.0)
+}
+
+/// Exponent bits of an f64: all set exactly for infinities and NaN.
+const EXPONENT_BITS: u64 = 0x7ff0_0000_0000_0000;
+
+/// Whether `v` is infinite or NaN, as a bit test (the scans below stay branch-free).
+#[inline(always)]
+pub(crate) fn non_finite_bits(v: f64) -> bool {
+    v.to_bits() & EXPONENT_BITS == EXPONENT_BITS
+}
+
+/// Whether every entry of `v` is finite: one branch-free (vectorisable) pass.
+#[inline]
+pub(crate) fn all_finite(v: &[f64]) -> bool {
+    !v.iter().fold(false, |bad, &x| bad | non_finite_bits(x))
 }
 
 /// The error for a state that became NaN or infinite.

@@ -1309,17 +1309,9 @@ fn build_gaf(
     };
     let nodes: Vec<GafNode> = raw
         .iter()
-        .map(|n| GafNode {
-            mach: n.mach,
-            matrices: flexair_aero::gaf::QuasiSteadyGaf::from_row_major(
-                g.reference_semichord_m,
-                krn,
-                kcn,
-                sub(&n.a[0], nc, &keep_c),
-                sub(&n.a[1], nc, &keep_c),
-                sub(&n.a[2], nc, &keep_c),
-            ),
-            lag: dense_rows(
+        .map(|n| {
+            let (a0, a1) = (sub(&n.a[0], nc, &keep_c), sub(&n.a[1], nc, &keep_c));
+            let lag = dense_rows(
                 krn,
                 match &lag {
                     Lag::None => vec![],
@@ -1339,7 +1331,24 @@ fn build_gaf(
                     }
                     Lag::MinimumState { r, .. } => sub(&n.lag, r.len(), &all_lag_cols),
                 },
-            ),
+            );
+            let fused = fused_rows(
+                krn,
+                &[(&a0, kcn), (&a1, kcn), (lag.as_row_major(), lag.cols())],
+            );
+            GafNode {
+                mach: n.mach,
+                matrices: flexair_aero::gaf::QuasiSteadyGaf::from_row_major(
+                    g.reference_semichord_m,
+                    krn,
+                    kcn,
+                    a0,
+                    a1,
+                    sub(&n.a[2], nc, &keep_c),
+                ),
+                lag,
+                fused,
+            }
         })
         .collect();
     let lag = match lag {
@@ -1383,6 +1392,18 @@ fn build_gaf(
         n_lag_states,
         static_consistency: g.static_consistency,
     })
+}
+
+/// The row-major blocks `(data, cols)` of `rows` rows each, side by side: [B1 | B2 | ...].
+fn fused_rows(rows: usize, blocks: &[(&[f64], usize)]) -> flexair_aero::kernel::Dense {
+    let cols: usize = blocks.iter().map(|b| b.1).sum();
+    let mut v = Vec::with_capacity(rows * cols);
+    for r in 0..rows {
+        for &(b, bc) in blocks {
+            v.extend_from_slice(&b[r * bc..(r + 1) * bc]);
+        }
+    }
+    flexair_aero::kernel::Dense::from_row_major(rows, cols, v)
 }
 
 /// A row-major matrix of `rows` rows (columns from the length) for the RHS kernels.

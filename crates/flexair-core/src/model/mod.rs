@@ -228,6 +228,10 @@ pub struct GafNode {
     /// Roger: row-major rows x (lags x cols), row r = [A3[r, :], A4[r, :], ...]. Minimum-state:
     /// D, row-major rows x n_lag.
     pub lag: flexair_aero::kernel::Dense,
+    /// [A0 | A1 | lag] side by side, rows x (2 cols + lag columns): the unsteady product
+    /// A0 xi + (b/V) A1 xi' + lag (lag inputs) as one matrix-vector product (the right-hand
+    /// side's hot path; A2 is applied separately, and only when xi'' is non-zero).
+    pub fused: flexair_aero::kernel::Dense,
 }
 
 /// Generalized aerodynamic forces with named rows and columns (truncated modes removed),

@@ -202,6 +202,8 @@ struct Work {
     gaf_out: Vec<f64>,
     res_modes: Vec<usize>,
     dyn_modes: Vec<usize>,
+    /// (eta, eta') state indices of each dynamic mode, in `dyn_modes` order.
+    dyn_states: Vec<(usize, usize)>,
     res_mat: Vec<f64>,
     res_rhs: Vec<f64>,
     mass_mat: Vec<f64>,
@@ -242,6 +244,13 @@ impl Evaluator {
                 .any(|nd| nd.matrices.matrix(2).iter().any(|&v| v != 0.0))
         });
         let nd = dyn_modes.len();
+        let dyn_states: Vec<(usize, usize)> = dyn_modes
+            .iter()
+            .map(|&k| match model.modes[k].role {
+                ModeRole::Dynamic { eta, eta_dot } => (eta, eta_dot),
+                ModeRole::Residualized { .. } => unreachable!("dyn_modes holds dynamic modes"),
+            })
+            .collect();
         let nres = res_modes.len();
         Self {
             atm: Atmosphere::new(),
@@ -274,6 +283,7 @@ impl Evaluator {
                 static_mat: vec![0.0; nk * nk],
                 res_modes,
                 dyn_modes,
+                dyn_states,
                 snap: Snapshot::default(),
             },
             outside_grid_evaluations: 0,
@@ -945,7 +955,7 @@ impl Work {
                 }
             }
         }
-        for (a, &k) in self.dyn_modes.iter().enumerate() {
+        for (a, (&k, &(ie, ied))) in self.dyn_modes.iter().zip(&self.dyn_states).enumerate() {
             let md = &model.modes[k];
             let rhs = self.q_gen[k]
                 - md.mass
@@ -955,6 +965,8 @@ impl Work {
                 self.mass_rhs[a] = rhs;
             } else {
                 self.eta_ddot[k] = rhs / md.mass;
+                dx[ie] = self.eta_dot[k];
+                dx[ied] = self.eta_ddot[k];
             }
         }
         if self.has_apparent_mass {
@@ -983,10 +995,10 @@ impl Work {
                 }
             }
         }
-        for (k, md) in model.modes.iter().enumerate() {
-            if let ModeRole::Dynamic { eta, eta_dot } = md.role {
-                dx[eta] = self.eta_dot[k];
-                dx[eta_dot] = self.eta_ddot[k];
+        if self.has_apparent_mass {
+            for (&k, &(ie, ied)) in self.dyn_modes.iter().zip(&self.dyn_states) {
+                dx[ie] = self.eta_dot[k];
+                dx[ied] = self.eta_ddot[k];
             }
         }
 
@@ -1008,6 +1020,11 @@ impl Work {
         dx[b.vel_b.clone()].copy_from_slice(vel_dot.as_slice());
         dx[b.omega_b.clone()].copy_from_slice(omega_dot.as_slice());
 
+        if y.is_none() && loads.is_none() {
+            // The snapshot is read only by the outputs and loads below (the feedback signals
+            // use the fields set before the control laws).
+            return (outside_grid, residual_iterations);
+        }
         self.snap = Snapshot {
             c_nb,
             vel,

@@ -41,6 +41,12 @@
 //! Q += qbar D (z + E xi). With static consistency the RF rows use A0_RF (eta - eta_s), eta_s the
 //! quasi-static deflection under the current rigid and control inputs.
 //!
+//! Evaluation: at each Mach node (weight w) the GAF rows are one matrix-vector product
+//! w qbar [A0 | A1 | lag] [xi; (b/V) xi'; lag inputs] ([`crate::model::GafNode::fused`]; the
+//! lag inputs are z_l + xi or z + E xi, which also give the lag derivatives), plus
+//! w qbar (b/V)^2 A2 xi'' only when xi'' is non-zero. The evaluator holds the model and its
+//! scratch space (`Work`) apart, so that the right-hand side borrows the model.
+//!
 //! Control laws add gain * TF(s) * y to their command before the actuator and engine dynamics;
 //! y is an output computed from the state (no accelerations), TF in controllable canonical form.
 //!

@@ -121,6 +121,70 @@ fn roger_lag_states_follow_the_realisation() {
 }
 
 #[test]
+fn minimum_state_lag_states_follow_the_realisation() {
+    // Two lag states: R = diag(-0.3, -1.1), D (3 x 2), E (2 x 4), written out in the test.
+    let r = [-0.3, -1.1];
+    // Rigid rows of D are zero: D E on rigid rows and rigid inputs would be an RR part.
+    let d = [[0.0, 0.0], [0.0, 0.0], [0.3, -0.2]];
+    let em = [[0.2, 0.0, 0.1, 0.7], [0.0, 0.3, -0.1, 0.4]];
+    let m = model(&with_gaf(&format!(
+        "[gaf]\nreference_semichord_m = 1.0\noutputs = [\"fz\", \"my\", \"bending_1\"]\ninputs = [\"alpha\", \"q_nd\", \"elevator\", \"bending_1\"]\n[gaf.unsteady]\nkind = \"minimum_state\"\n[[gaf.unsteady.models]]\nmach = 0.3\na0 = {QS_A0}\na1 = {QS_A1}\nr = {r:?}\nd = {d:?}\ne = {em:?}\n"
+    )));
+    let g = m.gaf.as_ref().unwrap();
+    assert_eq!(g.n_lag_states, 2);
+    assert_eq!(m.states.signals[g.lag_start].name, "lag1");
+    let mut e = Evaluator::new(m.clone());
+    let mut x = e.initial_state();
+    x[g.lag_start] = 0.013;
+    x[g.lag_start + 1] = -0.021;
+    let ie = m.states.index("eta.bending_1").unwrap();
+    x[ie] = 0.02;
+    x[m.states.index("eta_dot.bending_1").unwrap()] = -0.15;
+    let u = m.initial.inputs.clone();
+    let (dx, y, loads) = e.evaluate_all(0.0, &x, &u);
+    let v = y[out::AIRSPEED];
+    let qbar = y[out::QBAR];
+    let xi = [
+        y[out::ALPHA],
+        x[m.states.index("q").unwrap()] / v,
+        y[m.outputs.index("surface.elevator").unwrap()],
+        0.02,
+    ];
+    // Lag inputs z + E xi; derivatives (V/b) R (z + E xi).
+    let w: Vec<f64> = (0..2)
+        .map(|l| x[g.lag_start + l] + (0..4).map(|c| em[l][c] * xi[c]).sum::<f64>())
+        .collect();
+    for l in 0..2 {
+        let expect = v * r[l] * w[l];
+        let got = dx[g.lag_start + l];
+        assert!(
+            (got - expect).abs() < 1e-12 * expect.abs().max(1.0),
+            "lag {l}: {got} vs {expect}"
+        );
+    }
+    // The modal generalized force: qbar (A0 xi + (b/V) A1 xi' + D (z + E xi)) + phi . F_thrust.
+    let a0 = [0.8, 0.1, 0.05, -3.0];
+    let a1 = [0.0, 0.0, 0.02, -0.9];
+    let xid = [
+        0.0,
+        0.0,
+        dx[m.states.index("surface.elevator").unwrap()],
+        -0.15,
+    ];
+    let mut q = 0.0;
+    for c in 0..4 {
+        q += a0[c] * xi[c] + a1[c] * xid[c] / v;
+    }
+    q += d[2][0] * w[0] + d[2][1] * w[1];
+    q *= qbar;
+    let thrust = &loads[m.loads.index("thrust.fx").unwrap()..][..3];
+    let qm = loads[m.loads.index("Q.bending_1").unwrap()] + 0.2 * thrust[2];
+    assert!((qm - q).abs() < 1e-9 * q.abs().max(1.0), "{qm} vs {q}");
+    // The lag part is present: without it the force would differ by more than rounding.
+    assert!((qbar * (d[2][0] * w[0] + d[2][1] * w[1])).abs() > 1e-3 * q.abs());
+}
+
+#[test]
 fn lag_terms_vanish_at_trim_so_roger_and_quasi_steady_trims_agree() {
     let qs = model(&quasi_steady());
     let rg = model(&roger(&[(0.3, 1.0)], "[0.2, 0.9]"));

@@ -671,9 +671,14 @@ def run_size(exe, modes, reps, log):
             f" speed-up {wall / x['flexair_s']:.1f}x; agreement {ag:.1e} ({worst}); vs reference "
             f"{x['flexair_err']:.1e} / {x['other_err']:.1e}")
 
+    # flexair's runs at the small sizes take milliseconds: best of 50 spreads them over a
+    # wall-clock window (0.2 to 1.5 s) like the Python side's best of `reps` (about 1.5 s), so
+    # one burst of another tenant's load does not decide the flexair time.
+    flex_reps = max(reps, 50) if modes < 100 else max(reps, 5)
+
     # Fixed-step RK4 at 1 ms.
     r = rust_json(exe, "--modes", modes, "--solver", "rk4", "--dt", RK4_DT, "--duration", t_rk4,
-                  "--sample", SAMPLE, "--reps", max(reps, 5))
+                  "--sample", SAMPLE, "--reps", flex_reps)
     n_steps = int(round(t_rk4 / RK4_DT))
     every = int(round(SAMPLE / RK4_DT))
     wall, (samples, _, nfev) = best_of(lambda: numpy_rk4(f, x0, RK4_DT, n_steps, every), reps)
@@ -686,11 +691,11 @@ def run_size(exe, modes, reps, log):
     for solver, dur in (("dopri5", t_explicit), ("radau5a", t_implicit)):
         flex[solver] = rust_json(exe, "--modes", modes, "--solver", solver, "--dt", SAMPLE,
                                  "--duration", dur, "--rtol", RTOL, "--atol", ATOL,
-                                 "--sample", SAMPLE, "--reps", max(reps, 5) if modes < 100 else reps)
+                                 "--sample", SAMPLE, "--reps", flex_reps if modes < 100 else reps)
     # Diagnostic: radau5a with a single output interval (no landing on the 0.1 s grid).
     one = rust_json(exe, "--modes", modes, "--solver", "radau5a", "--dt", t_implicit,
                     "--duration", t_implicit, "--rtol", RTOL, "--atol", ATOL,
-                    "--sample", t_implicit, "--reps", max(reps, 5) if modes < 100 else reps)
+                    "--sample", t_implicit, "--reps", flex_reps if modes < 100 else reps)
     log(f"   radau5a with one output interval: {one['wall_s'] * 1e3:.2f} ms, {one['steps']} steps, "
         f"{one['lu_factorizations']} LU (0.1 s grid: {flex['radau5a']['wall_s'] * 1e3:.2f} ms, "
         f"{flex['radau5a']['lu_factorizations']} LU)")

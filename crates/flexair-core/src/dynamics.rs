@@ -496,6 +496,8 @@ impl Work {
         let (xi, lag_in) = (&self.xi, &mut self.fused_in[2 * nc..]);
         match &g.lag {
             Lag::None => {}
+            // No columns left (all truncated): Roger has no lag states then.
+            Lag::Roger { .. } if nc == 0 => {}
             Lag::Roger { .. } => {
                 for (li, zi) in lag_in.chunks_exact_mut(nc).zip(lag_x.chunks_exact(nc)) {
                     for ((o, z), x) in li.iter_mut().zip(zi).zip(xi) {
@@ -503,6 +505,7 @@ impl Work {
                     }
                 }
             }
+            Lag::MinimumState { .. } if nc == 0 => lag_in.copy_from_slice(lag_x),
             Lag::MinimumState { e, .. } => {
                 for ((o, z), er) in lag_in.iter_mut().zip(lag_x).zip(e.chunks_exact(nc)) {
                     *o = z + er.iter().zip(xi).map(|(a, b)| a * b).sum::<f64>();
@@ -524,6 +527,7 @@ impl Work {
         let d = &mut dx[g.lag_start..g.lag_start + g.n_lag_states];
         match &g.lag {
             Lag::None => {}
+            Lag::Roger { .. } if nc == 0 => {}
             Lag::Roger { roots } => {
                 for ((dl, li), beta) in d
                     .chunks_exact_mut(nc)
@@ -1387,7 +1391,8 @@ mod tests {
             ];
             let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
             let (w, x, y, z) = (q[0] / n, q[1] / n, q[2] / n, q[3] / n);
-            // The textbook matrix of a unit quaternion (Stevens & Lewis, eq. 1.8-16).
+            // The matrix of a unit quaternion in its other textbook form, with the squares of
+            // all four components on the diagonal (independent of the I - s [...] form).
             let expected = Matrix3::new(
                 w * w + x * x - y * y - z * z,
                 2.0 * (x * y - w * z),

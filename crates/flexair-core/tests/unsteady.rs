@@ -57,6 +57,35 @@ fn model(text: &str) -> std::sync::Arc<flexair_core::model::Model> {
         .model
 }
 
+/// The fixture's GAF inputs at state `x` (b = 1 m, V from the outputs `y`):
+/// xi = [alpha, q b/V, elevator deflection, eta], their rates as the model uses them
+/// xi' = [0, 0, elevator rate, eta'], and the aerodynamic part of the modal force Q (the engine's
+/// phi . F = -0.2 F_z, translation z-shape only, taken off the reported Q).
+fn gaf_probe(
+    m: &flexair_core::model::Model,
+    x: &[f64],
+    dx: &[f64],
+    y: &[f64],
+    loads: &[f64],
+) -> ([f64; 4], [f64; 4], f64) {
+    let s = |name: &str| m.states.index(name).unwrap();
+    let xi = [
+        y[out::ALPHA],
+        x[s("q")] / y[out::AIRSPEED],
+        y[m.outputs.index("surface.elevator").unwrap()],
+        x[s("eta.bending_1")],
+    ];
+    let xid = [
+        0.0,
+        0.0,
+        dx[s("surface.elevator")],
+        x[s("eta_dot.bending_1")],
+    ];
+    let thrust = &loads[m.loads.index("thrust.fx").unwrap()..][..3];
+    let q_aero = loads[m.loads.index("Q.bending_1").unwrap()] + 0.2 * thrust[2];
+    (xi, xid, q_aero)
+}
+
 #[test]
 fn roger_lag_states_follow_the_realisation() {
     let m = model(&roger(&[(0.3, 1.0)], "[0.2, 0.9]"));
@@ -75,13 +104,7 @@ fn roger_lag_states_follow_the_realisation() {
     let (dx, y, loads) = e.evaluate_all(0.0, &x, &u);
     let v = y[out::AIRSPEED];
     let qbar = y[out::QBAR];
-    // xi = [alpha, q b/V, elevator deflection, eta]
-    let xi = [
-        y[out::ALPHA],
-        x[m.states.index("q").unwrap()] * 1.0 / v,
-        y[m.outputs.index("surface.elevator").unwrap()],
-        0.02,
-    ];
+    let (xi, xid, qm) = gaf_probe(&m, &x, &dx, &y, &loads);
     let roots = [0.2, 0.9];
     for l in 0..2 {
         for c in 0..4 {
@@ -94,12 +117,6 @@ fn roger_lag_states_follow_the_realisation() {
     let a0 = [0.8, 0.1, 0.05, -3.0];
     let a1 = [0.0, 0.0, 0.02, -0.9];
     let lag = [[0.3; 4], [-0.2; 4]];
-    let xid = [
-        0.0,
-        0.0,
-        dx[m.states.index("surface.elevator").unwrap()],
-        x[m.states.index("eta_dot.bending_1").unwrap()],
-    ];
     let mut q = 0.0;
     for c in 0..4 {
         q += a0[c] * xi[c] + (1.0 / v) * a1[c] * xid[c];
@@ -108,16 +125,7 @@ fn roger_lag_states_follow_the_realisation() {
         }
     }
     q *= qbar;
-    // Engine thrust adds phi . F; subtract it via the thrust loads (translation z-shape only).
-    let thrust = &loads[m.loads.index("thrust.fx").unwrap()..][..3];
-    let q_thrust = -0.2 * thrust[2];
-    let qm = loads[m.loads.index("Q.bending_1").unwrap()];
-    assert!(
-        (qm - q_thrust - q).abs() < 1e-9 * q.abs().max(1.0),
-        "{} vs {}",
-        qm - q_thrust,
-        q
-    );
+    assert!((qm - q).abs() < 1e-9 * q.abs().max(1.0), "{qm} vs {q}");
 }
 
 #[test]
@@ -144,12 +152,7 @@ fn minimum_state_lag_states_follow_the_realisation() {
     let (dx, y, loads) = e.evaluate_all(0.0, &x, &u);
     let v = y[out::AIRSPEED];
     let qbar = y[out::QBAR];
-    let xi = [
-        y[out::ALPHA],
-        x[m.states.index("q").unwrap()] / v,
-        y[m.outputs.index("surface.elevator").unwrap()],
-        0.02,
-    ];
+    let (xi, xid, qm) = gaf_probe(&m, &x, &dx, &y, &loads);
     // Lag inputs z + E xi; derivatives (V/b) R (z + E xi).
     let w: Vec<f64> = (0..2)
         .map(|l| x[g.lag_start + l] + (0..4).map(|c| em[l][c] * xi[c]).sum::<f64>())
@@ -165,20 +168,12 @@ fn minimum_state_lag_states_follow_the_realisation() {
     // The modal generalized force: qbar (A0 xi + (b/V) A1 xi' + D (z + E xi)) + phi . F_thrust.
     let a0 = [0.8, 0.1, 0.05, -3.0];
     let a1 = [0.0, 0.0, 0.02, -0.9];
-    let xid = [
-        0.0,
-        0.0,
-        dx[m.states.index("surface.elevator").unwrap()],
-        -0.15,
-    ];
     let mut q = 0.0;
     for c in 0..4 {
         q += a0[c] * xi[c] + a1[c] * xid[c] / v;
     }
     q += d[2][0] * w[0] + d[2][1] * w[1];
     q *= qbar;
-    let thrust = &loads[m.loads.index("thrust.fx").unwrap()..][..3];
-    let qm = loads[m.loads.index("Q.bending_1").unwrap()] + 0.2 * thrust[2];
     assert!((qm - q).abs() < 1e-9 * q.abs().max(1.0), "{qm} vs {q}");
     // The lag part is present: without it the force would differ by more than rounding.
     assert!((qbar * (d[2][0] * w[0] + d[2][1] * w[1])).abs() > 1e-3 * q.abs());

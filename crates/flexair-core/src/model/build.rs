@@ -1311,31 +1311,21 @@ fn build_gaf(
         .iter()
         .map(|n| {
             let (a0, a1) = (sub(&n.a[0], nc, &keep_c), sub(&n.a[1], nc, &keep_c));
-            let lag = dense_rows(
-                krn,
-                match &lag {
-                    Lag::None => vec![],
-                    Lag::Roger { roots } => {
-                        // Row-major rows x (lags x cols): row r holds [A3[r,:], A4[r,:], ...] so
-                        // that one dot product per row applies all lags.
-                        let per: Vec<Vec<f64>> = (0..roots.len())
-                            .map(|l| sub(&n.lag[l * nr * nc..(l + 1) * nr * nc], nc, &keep_c))
-                            .collect();
-                        let mut v = Vec::with_capacity(roots.len() * krn * kcn);
-                        for r in 0..krn {
-                            for p in &per {
-                                v.extend_from_slice(&p[r * kcn..(r + 1) * kcn]);
-                            }
-                        }
-                        v
-                    }
-                    Lag::MinimumState { r, .. } => sub(&n.lag, r.len(), &all_lag_cols),
-                },
-            );
-            let fused = fused_rows(
-                krn,
-                &[(&a0, kcn), (&a1, kcn), (lag.as_row_major(), lag.cols())],
-            );
+            // The lag blocks to the right of A0 and A1: Roger A3, A4, ... (rows x cols each, so
+            // that row r applies all lags in one dot product), minimum-state D (rows x n_lag).
+            let lag_blocks: Vec<(Vec<f64>, usize)> = match &lag {
+                Lag::None => vec![],
+                Lag::Roger { roots } => (0..roots.len())
+                    .map(|l| {
+                        let a = &n.lag[l * nr * nc..(l + 1) * nr * nc];
+                        (sub(a, nc, &keep_c), kcn)
+                    })
+                    .collect(),
+                Lag::MinimumState { r, .. } => vec![(sub(&n.lag, r.len(), &all_lag_cols), r.len())],
+            };
+            let mut blocks: Vec<(&[f64], usize)> = vec![(&a0, kcn), (&a1, kcn)];
+            blocks.extend(lag_blocks.iter().map(|(b, c)| (b.as_slice(), *c)));
+            let fused = fused_rows(krn, &blocks);
             GafNode {
                 mach: n.mach,
                 matrices: flexair_aero::gaf::QuasiSteadyGaf::from_row_major(
@@ -1346,7 +1336,6 @@ fn build_gaf(
                     a1,
                     sub(&n.a[2], nc, &keep_c),
                 ),
-                lag,
                 fused,
             }
         })
@@ -1403,11 +1392,5 @@ fn fused_rows(rows: usize, blocks: &[(&[f64], usize)]) -> flexair_aero::kernel::
             v.extend_from_slice(&b[r * bc..(r + 1) * bc]);
         }
     }
-    flexair_aero::kernel::Dense::from_row_major(rows, cols, v)
-}
-
-/// A row-major matrix of `rows` rows (columns from the length) for the RHS kernels.
-fn dense_rows(rows: usize, v: Vec<f64>) -> flexair_aero::kernel::Dense {
-    let cols = v.len().checked_div(rows).unwrap_or(0);
     flexair_aero::kernel::Dense::from_row_major(rows, cols, v)
 }

@@ -225,12 +225,11 @@ pub struct GafNode {
     pub mach: f64,
     /// A0, A1, A2 (row-major rows x cols).
     pub matrices: QuasiSteadyGaf,
-    /// Roger: row-major rows x (lags x cols), row r = [A3[r, :], A4[r, :], ...]. Minimum-state:
-    /// D, row-major rows x n_lag.
-    pub lag: flexair_aero::kernel::Dense,
     /// [A0 | A1 | lag] side by side, rows x (2 cols + lag columns): the unsteady product
     /// A0 xi + (b/V) A1 xi' + lag (lag inputs) as one matrix-vector product (the right-hand
-    /// side's hot path; A2 is applied separately, and only when xi'' is non-zero).
+    /// side's hot path; A2 is applied separately, and only when xi'' is non-zero). The lag
+    /// part is Roger [A3 | A4 | ...] (rows x (lags x cols), lag l over columns
+    /// 2 cols + l cols ..) or minimum-state D (rows x n_lag).
     pub fused: flexair_aero::kernel::Dense,
 }
 

@@ -1336,8 +1336,9 @@ def cd_table(d, bps, cls, a_break=8.0 * DEG):
 
 
 # =============================================================================================
-# 7. A Python mirror of flexair-core's equations of motion (DESIGN.md section 4), evaluated on
-#    the spec dict exactly as written, for trim, linearization and the checks.
+# 7. A Python mirror of flexair-core's equations of motion (docs/physics.md, *Equations of
+#    motion*), evaluated on the spec dict exactly as written, for trim, linearization and the
+#    checks.
 # =============================================================================================
 
 AERO_VARS = ["alpha", "beta", "mach", "altitude", "airspeed", "qbar", "p_hat", "q_hat", "r_hat"]

@@ -5,7 +5,8 @@
 //!
 //! Q = qbar (A0 xi + (b/V) A1 xi' + (b/V)^2 A2 xi'')
 //!
-//! (DESIGN.md section 5). The caller decides which rows are rigid forces and which are modal.
+//! (docs/physics.md, *Generalized aerodynamic forces*). The caller decides which rows are rigid
+//! forces and which are modal.
 //! Note qbar (b/V)^2 = rho b^2 / 2, so the A2 part on modal coordinates is an added
 //! (apparent) mass independent of airspeed; flexair-core moves it to the mass side.
 

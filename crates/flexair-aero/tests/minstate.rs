@@ -2,8 +2,8 @@
 //! the lag-state realisation.
 //!
 //! Model (Karpel, "Design for active flutter suppression and gust alleviation
-//! using state-space aeroelastic modeling", J. Aircraft 19(3), 1982; DESIGN.md
-//! section 5): `Q(s) = A0 + A1 s + A2 s^2 + D (s I - R)^-1 E s`.
+//! using state-space aeroelastic modeling", J. Aircraft 19(3), 1982; docs/physics.md,
+//! *Unsteady aerodynamics (RFA lag states)*): `Q(s) = A0 + A1 s + A2 s^2 + D (s I - R)^-1 E s`.
 
 use faer::{Mat, c64};
 use flexair_aero::aero_error::UnsteadyAeroError;

@@ -2,7 +2,7 @@
 //! error variants, and the lag-state realisation.
 //!
 //! Model form (Roger, "Approximation of unsteady aerodynamic forces ...",
-//! AGARD CP-228, 1977; DESIGN.md section 5):
+//! AGARD CP-228, 1977; docs/physics.md, *Unsteady aerodynamics (RFA lag states)*):
 //! `Q(s) = A0 + A1 s + A2 s^2 + sum_l A_{l+2} s / (s + beta_l)`, `s = i k`.
 
 use faer::{Mat, c64};

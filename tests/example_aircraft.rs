@@ -434,7 +434,7 @@ fn modal_classification_of_the_example_and_its_rigid_variant() {
         let ph = find("phugoid")[0];
         assert!(sp.frequency_hz > 5.0 * ph.frequency_hz);
         // Every elastic mode by name, at its structural frequency within 30 % (aero coupling).
-        for md in &m.modes {
+        for md in &m.structure.modes {
             let f = find(&format!("elastic: {}", md.name));
             assert_eq!(f.len(), 1, "{file}: elastic {}: {modes:#?}", md.name);
             let f0 = md.omega / (2.0 * std::f64::consts::PI);
@@ -445,14 +445,14 @@ fn modal_classification_of_the_example_and_its_rigid_variant() {
                 f[0].frequency_hz
             );
         }
-        assert_eq!(m.modes.is_empty(), !elastic);
+        assert_eq!(m.structure.modes.is_empty(), !elastic);
         // No unstable root faster than a slow spiral (time to double > 20 s).
         for md in &modes {
             if let Some(t2) = md.time_to_double_s {
                 assert!(t2 > 20.0, "{file}: {} doubles in {t2} s", md.mode);
             }
         }
-        for s in m.surfaces.iter() {
+        for s in m.actuators.surfaces.iter() {
             assert_eq!(
                 find(&format!("actuator: {}", s.name)).len(),
                 1,

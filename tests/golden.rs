@@ -281,12 +281,13 @@ fn flutter_records(name: &str, a: &LoadedAircraft) -> Value {
             );
             let names = a
                 .model
+                .structure
                 .modes
                 .iter()
                 .map(|m| m.name.clone())
                 .collect::<Vec<_>>();
             // Around the file's own frequency of the first mode.
-            let f = a.model.modes[0].omega / (2.0 * std::f64::consts::PI);
+            let f = a.model.structure.modes[0].omega / (2.0 * std::f64::consts::PI);
             let ranges = [
                 format!("mode:{}:frequency_hz={}:{}", names[0], 0.95 * f, 1.05 * f),
                 format!("mode:{}:damping_ratio=0.0:0.02", names[1]),

@@ -22,6 +22,8 @@ static ARCH: LazyLock<Arch> = LazyLock::new(Arch::new);
 
 struct Gemv<'a> {
     a: &'a [f64],
+    /// Distance between the starts of consecutive rows in `a` (>= `cols`).
+    stride: usize,
     cols: usize,
     x: &'a [f64],
     alpha: f64,
@@ -59,6 +61,7 @@ impl WithSimd for Gemv<'_> {
     fn with_simd<S: Simd>(self, simd: S) {
         let Gemv {
             a,
+            stride,
             cols,
             x,
             alpha,
@@ -68,7 +71,7 @@ impl WithSimd for Gemv<'_> {
         let (xh, xt) = S::as_simd_f64s(&x[..cols]);
         let xt = simd.partial_load_f64s(xt);
         for (r, yr) in y.iter_mut().enumerate() {
-            let s = alpha * row_dot(simd, &a[r * cols..(r + 1) * cols], xh, xt);
+            let s = alpha * row_dot(simd, &a[r * stride..r * stride + cols], xh, xt);
             *yr = if accumulate { *yr + s } else { s };
         }
     }
@@ -84,6 +87,7 @@ pub fn gemv(a: &[f64], cols: usize, x: &[f64], alpha: f64, accumulate: bool, y: 
     assert!(a.len() >= y.len() * cols && x.len() >= cols, "gemv shapes");
     ARCH.dispatch(Gemv {
         a,
+        stride: cols,
         cols,
         x,
         alpha,
@@ -165,6 +169,8 @@ pub struct Dense {
 /// Column sweep y = alpha sum_c x_c A[:, c] for few rows (module docs).
 struct Columns<'a> {
     m: &'a Dense,
+    /// Leading columns used (<= `m.cols`).
+    cols: usize,
     x: &'a [f64],
     alpha: f64,
     accumulate: bool,
@@ -190,12 +196,18 @@ fn column<S: Simd, const NV: usize>(simd: S, acc: &mut [S::f64s; NV], col: &[f64
 /// and `K` independent accumulator sets (column c goes to set c mod K), so that consecutive
 /// columns do not wait on each other's fused multiply-add latency.
 #[inline(always)]
-fn sweep<S: Simd, const NV: usize, const K: usize>(simd: S, m: &Dense, x: &[f64], buf: &mut [f64]) {
+fn sweep<S: Simd, const NV: usize, const K: usize>(
+    simd: S,
+    m: &Dense,
+    ncols: usize,
+    x: &[f64],
+    buf: &mut [f64],
+) {
     let zero = simd.splat_f64s(0.0);
     let mut acc = [[zero; NV]; K];
     let p = m.padded;
-    let cols = m.col_major.chunks_exact(p * K);
-    let xs = x[..m.cols].chunks_exact(K);
+    let cols = m.col_major[..p * ncols].chunks_exact(p * K);
+    let xs = x[..ncols].chunks_exact(K);
     let (rest_cols, rest_x) = (cols.remainder(), xs.remainder());
     for (group, xg) in cols.zip(xs) {
         for (k, a) in acc.iter_mut().enumerate() {
@@ -222,6 +234,7 @@ impl WithSimd for Columns<'_> {
     fn with_simd<S: Simd>(self, simd: S) {
         let Columns {
             m,
+            cols,
             x,
             alpha,
             accumulate,
@@ -232,14 +245,14 @@ impl WithSimd for Columns<'_> {
         // The vector and set counts as constants, so the accumulators live in registers
         // (at most 8 of the 16 vector registers of AVX2).
         match nv {
-            1 => sweep::<S, 1, 4>(simd, m, x, &mut buf),
-            2 => sweep::<S, 2, 4>(simd, m, x, &mut buf),
-            3 => sweep::<S, 3, 2>(simd, m, x, &mut buf),
-            4 => sweep::<S, 4, 2>(simd, m, x, &mut buf),
-            5 => sweep::<S, 5, 1>(simd, m, x, &mut buf),
-            6 => sweep::<S, 6, 1>(simd, m, x, &mut buf),
-            7 => sweep::<S, 7, 1>(simd, m, x, &mut buf),
-            _ => sweep::<S, MAX_VECTORS, 1>(simd, m, x, &mut buf),
+            1 => sweep::<S, 1, 4>(simd, m, cols, x, &mut buf),
+            2 => sweep::<S, 2, 4>(simd, m, cols, x, &mut buf),
+            3 => sweep::<S, 3, 2>(simd, m, cols, x, &mut buf),
+            4 => sweep::<S, 4, 2>(simd, m, cols, x, &mut buf),
+            5 => sweep::<S, 5, 1>(simd, m, cols, x, &mut buf),
+            6 => sweep::<S, 6, 1>(simd, m, cols, x, &mut buf),
+            7 => sweep::<S, 7, 1>(simd, m, cols, x, &mut buf),
+            _ => sweep::<S, MAX_VECTORS, 1>(simd, m, cols, x, &mut buf),
         }
         for (yr, s) in y.iter_mut().zip(&buf[..m.rows]) {
             *yr = if accumulate {
@@ -323,18 +336,44 @@ impl Dense {
     /// On shorter slices.
     #[inline]
     pub fn gemv(&self, x: &[f64], alpha: f64, accumulate: bool, y: &mut [f64]) {
+        self.gemv_leading(self.cols, x, alpha, accumulate, y);
+    }
+
+    /// [`Dense::gemv`] with the leading `cols` columns only: the same arithmetic, bit for bit,
+    /// as `gemv` of a matrix holding just those columns.
+    ///
+    /// # Panics
+    /// If `cols` exceeds the column count, or on shorter slices.
+    #[inline]
+    pub fn gemv_leading(
+        &self,
+        cols: usize,
+        x: &[f64],
+        alpha: f64,
+        accumulate: bool,
+        y: &mut [f64],
+    ) {
+        assert!(cols <= self.cols && x.len() >= cols, "Dense::gemv shapes");
         let y = &mut y[..self.rows];
         if self.padded > 0 {
-            assert!(x.len() >= self.cols, "Dense::gemv shapes");
             ARCH.dispatch(Columns {
                 m: self,
+                cols,
                 x,
                 alpha,
                 accumulate,
                 y,
             });
         } else {
-            gemv(&self.row_major, self.cols, x, alpha, accumulate, y);
+            ARCH.dispatch(Gemv {
+                a: &self.row_major,
+                stride: self.cols,
+                cols,
+                x,
+                alpha,
+                accumulate,
+                y,
+            });
         }
     }
 }
@@ -405,6 +444,26 @@ mod tests {
             if rows > 0 {
                 let d = dot(&a[..cols], &x);
                 assert!((d - want[0]).abs() <= 1e-13 * scale);
+            }
+            // The leading columns of a wider matrix: bit for bit the product of a matrix of
+            // just those columns (the GAF's A0 inside [A0 | A1 | lag]).
+            if cols > 0 {
+                let wide: Vec<f64> = (0..rows)
+                    .flat_map(|r| {
+                        a[r * cols..(r + 1) * cols]
+                            .iter()
+                            .copied()
+                            .chain((0..5).map(move |k| (r + k) as f64 * 0.25 - 1.0))
+                    })
+                    .collect();
+                let wm = Dense::from_row_major(rows, cols + 5, wide);
+                let narrow = Dense::from_row_major(rows, cols, a.clone());
+                let (mut y1, mut y2) = (vec![0.25; rows], vec![0.25; rows]);
+                wm.gemv_leading(cols, &x, 1.5, true, &mut y1);
+                narrow.gemv(&x, 1.5, true, &mut y2);
+                for r in 0..rows {
+                    assert_eq!(y1[r].to_bits(), y2[r].to_bits(), "{rows}x{cols} row {r}");
+                }
             }
             // The same through `Dense` (column kernel for few rows), with zero inputs skipped.
             let m = Dense::from_row_major(rows, cols, a.clone());

@@ -11,9 +11,9 @@ pub fn run(file: &Path) -> Result<(), Error> {
     say!(
         "  mass {:.1} kg, S {:.2} m^2, c {:.3} m, b {:.3} m; Ixx {:.4e}, Iyy {:.4e}, Izz {:.4e}, Ixz {:.4e} kg m^2",
         m.mass,
-        m.area,
-        m.chord,
-        m.span,
+        m.reference.area,
+        m.reference.chord,
+        m.reference.span,
         m.inertia[(0, 0)],
         m.inertia[(1, 1)],
         m.inertia[(2, 2)],
@@ -28,7 +28,7 @@ pub fn run(file: &Path) -> Result<(), Error> {
     say!("  states:  {}", m.states.names().join(", "));
     say!("  inputs:  {}", m.inputs.names().join(", "));
     say!("  outputs: {}", m.outputs.names().join(", "));
-    if !m.modes.is_empty() || !m.truncated.is_empty() {
+    if !m.structure.modes.is_empty() || !m.structure.truncated.is_empty() {
         say!("  modes:");
         say!(
             "    {:<24} {:>9} {:>8} {:>12} {:<14} {}",
@@ -39,7 +39,7 @@ pub fn run(file: &Path) -> Result<(), Error> {
             "symmetry",
             "treatment"
         );
-        for md in &m.modes {
+        for md in &m.structure.modes {
             say!(
                 "    {:<24} {:>9.3} {:>8.4} {:>12.4e} {:<14} {}",
                 md.name,
@@ -53,12 +53,12 @@ pub fn run(file: &Path) -> Result<(), Error> {
                 }
             );
         }
-        for t in &m.truncated {
+        for t in &m.structure.truncated {
             say!("    {t:<24} (truncated)");
         }
     }
     say!("  points:");
-    for p in &m.points {
+    for p in &m.structure.points {
         say!(
             "    {:<20} body [{:8.3} {:8.3} {:8.3}] m",
             p.name,
@@ -67,7 +67,7 @@ pub fn run(file: &Path) -> Result<(), Error> {
             p.position.z
         );
     }
-    for s in &m.surfaces {
+    for s in &m.actuators.surfaces {
         let act = match s.actuator {
             Actuator::None => "no actuator".to_string(),
             Actuator::FirstOrder { tau, .. } => format!("first order, tau {tau} s"),
@@ -83,11 +83,11 @@ pub fn run(file: &Path) -> Result<(), Error> {
             s.max.to_degrees()
         );
     }
-    for e in &m.engines {
+    for e in &m.propulsion.engines {
         say!(
             "  engine  {:<12} at {}, max thrust {:.0} N, throttle `{}`{}",
             e.name,
-            m.points[e.point].name,
+            m.structure.points[e.point].name,
             e.max_thrust,
             m.inputs.signals[e.throttle].name,
             e.spool
@@ -95,15 +95,15 @@ pub fn run(file: &Path) -> Result<(), Error> {
                 .unwrap_or_default()
         );
     }
-    for s in &m.sensors {
+    for s in &m.sensors.sensors {
         say!(
             "  sensor  {:<12} {:?} at {}",
             s.name,
             s.kind,
-            m.points[s.point].name
+            m.structure.points[s.point].name
         );
     }
-    if let Some(g) = &m.gaf {
+    if let Some(g) = m.gaf() {
         let kind = match &g.lag {
             flexair_core::model::Lag::None => "quasi-steady".to_string(),
             flexair_core::model::Lag::Roger { roots } => format!("Roger RFA, lag roots {roots:?}"),

@@ -123,7 +123,7 @@ fn main() {
     let mut eval = Evaluator::new(model.clone());
     let mut x0 = eval.initial_state();
     if args.modes > 0 {
-        x0[model.blocks.eta.start] += ETA0;
+        x0[model.layout.blocks.eta.start] += ETA0;
     }
     let u0 = model.initial.inputs.clone();
     let n = model.n_states();

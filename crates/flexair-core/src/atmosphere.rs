@@ -83,7 +83,7 @@ fn base_pressures() -> [f64; 7] {
 }
 
 /// The atmosphere, with its layer base pressures precomputed.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Atmosphere {
     p_base: [f64; 7],
 }

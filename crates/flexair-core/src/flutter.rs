@@ -58,21 +58,13 @@ use crate::atmosphere::Atmosphere;
 use crate::dynamics::{Evaluator, quat_from_euler};
 use crate::error::Error;
 use crate::linearize::{LinearModel, eigen, linearize, modal_analysis_of};
-use crate::model::{Model, Signals};
+use crate::model::{Model, Signals, StateRole};
 use crate::spec::AircraftSpec;
 use crate::spec::load::Located;
 use crate::trim::{OperatingPoint, TrimRequest, TrimSettings, trim};
 use nalgebra::Vector3;
 use std::sync::Arc;
 use track::C;
-
-/// Names of the rigid-body states in linear (Euler) coordinates.
-pub const RIGID_STATES: [&str; 12] = [
-    "x_n", "y_n", "z_n", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
-];
-
-/// Kinematic states removed from the free-free analysis when nothing else depends on them.
-pub const KINEMATIC_STATES: [&str; 3] = ["x_n", "y_n", "psi"];
 
 /// Default relative tolerance of the onset bisection.
 pub const DEFAULT_TOLERANCE: f64 = 1e-4;
@@ -333,12 +325,14 @@ impl PointSystem {
     }
     /// Names and units of the analysed states.
     pub fn states(&self) -> Signals {
-        let mut s = Signals::default();
-        for &i in &self.kept {
-            let sig = &self.lin.states.signals[i];
-            s.push(sig.name.clone(), &sig.unit);
-        }
-        s
+        self.lin.states.select(&self.kept)
+    }
+    /// Roles of the analysed states.
+    pub fn roles(&self) -> Vec<StateRole> {
+        self.kept
+            .iter()
+            .map(|&i| self.lin.layout.states[i])
+            .collect()
     }
     /// Eigenvalues and unit right eigenvectors of the analysed A.
     pub fn eigen(&self) -> Result<(Vec<C>, Vec<Vec<C>>), Error> {
@@ -376,6 +370,10 @@ impl PointSystem {
     pub fn reduced_model(&self) -> LinearModel {
         LinearModel {
             states: self.states(),
+            layout: crate::model::Layout {
+                states: self.roles(),
+                ..self.lin.layout.clone()
+            },
             inputs: self.lin.inputs.clone(),
             outputs: self.lin.outputs.clone(),
             a: self.a.clone(),
@@ -390,19 +388,14 @@ impl PointSystem {
 }
 
 /// States analysed: clamped, all but the rigid-body states; free-free, all but those kinematic
-/// states whose columns vanish outside the kinematic rows (module docs).
+/// states (x_n, y_n, psi) whose columns vanish outside the kinematic rows (module docs).
 pub fn kept_states(lin: &LinearModel, clamped: bool) -> Vec<usize> {
     let n = lin.n();
-    let names = &lin.states;
+    let roles = &lin.layout.states;
     if clamped {
-        return (0..n)
-            .filter(|&i| !RIGID_STATES.contains(&names.signals[i].name.as_str()))
-            .collect();
+        return (0..n).filter(|&i| !roles[i].is_rigid()).collect();
     }
-    let mut drop: Vec<usize> = KINEMATIC_STATES
-        .iter()
-        .filter_map(|s| names.index(s))
-        .collect();
+    let mut drop: Vec<usize> = (0..n).filter(|&i| roles[i].is_kinematic()).collect();
     let scale = lin.a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     loop {
         let before = drop.len();
@@ -434,9 +427,13 @@ pub fn system_at_state(
         .map(|(i, j)| lin.a[i * n + j])
         .collect();
     let air = Atmosphere::new().at_geometric(opts.altitude);
-    let has_lags = model.blocks.lags.end > model.blocks.lags.start;
+    // The decoupled eigensolver relies on a diagonal block of the aerodynamic states, which the
+    // aerodynamic model reports.
+    let diagonal = model.aero.structure().diagonal;
     let lag = (0..kept.len())
-        .filter(|&k| has_lags && lin.states.signals[kept[k]].name.starts_with("lag"))
+        .filter(|&k| {
+            diagonal && matches!(lin.layout.states[kept[k]], StateRole::Aerodynamic { .. })
+        })
         .collect();
     Ok(PointSystem {
         airspeed,
@@ -778,6 +775,7 @@ fn labels(model: &Model, ev: &Evaluated) -> Result<Vec<String>, Error> {
     let infos = modal_analysis_of(model, &red, &ev.vals, &ev.vecs);
     let n = ev.vals.len();
     let names = red.states.names();
+    let roles = &red.layout.states;
     let mut label = vec![String::new(); n];
     let mut used = vec![false; infos.len()];
     for i in 0..n {
@@ -798,7 +796,7 @@ fn labels(model: &Model, ev: &Evaluated) -> Result<Vec<String>, Error> {
             None => "other".into(),
         };
         if l.starts_with("elastic") || l == "other" || l.is_empty() {
-            l = refine_label(model, &names, &ev.vecs[i], ev.vals[i]).unwrap_or(l);
+            l = refine_label(model, &names, roles, &ev.vecs[i], ev.vals[i]).unwrap_or(l);
         }
         label[i] = l;
     }
@@ -839,8 +837,8 @@ fn closed_loop_labels(
     let st = operating_state(&open.model, v, fam.opts, None)?;
     let oev = evaluate(&open.model, v, st, fam.opts, &mut WarmStart::default())?;
     let olab = labels(&open.model, &oev)?;
-    let cn = ev.sys.states().names();
-    let on = oev.sys.states().names();
+    let cn = ev.sys.roles();
+    let on = oev.sys.roles();
     let common: Vec<(usize, usize)> = cn
         .iter()
         .enumerate()
@@ -881,29 +879,37 @@ fn closed_loop_labels(
 }
 
 /// Lag or control-law label when those states dominate the eigenvector.
-fn refine_label(model: &Model, names: &[String], v: &[C], lam: C) -> Option<String> {
+fn refine_label(
+    model: &Model,
+    names: &[String],
+    roles: &[StateRole],
+    v: &[C],
+    lam: C,
+) -> Option<String> {
     let lam_abs = lam.0.hypot(lam.1).max(1e-9);
     let mut el = 0.0;
     let mut lag = (0.0, 0.0, usize::MAX);
     let mut law = 0.0;
     let mut law_best = (0.0, usize::MAX);
-    for (i, nm) in names.iter().enumerate() {
+    for (i, role) in roles.iter().enumerate() {
         let m2 = v[i].0 * v[i].0 + v[i].1 * v[i].1;
-        if nm.starts_with("eta.") {
-            el += m2;
-        } else if nm.starts_with("eta_dot.") {
-            el += m2 / (lam_abs * lam_abs);
-        } else if nm.starts_with("lag") && model.blocks.lags.end > model.blocks.lags.start {
-            lag.0 += m2;
-            if m2 > lag.1 {
-                lag.1 = m2;
-                lag.2 = i;
+        match role {
+            StateRole::ModalDisplacement { .. } => el += m2,
+            StateRole::ModalRate { .. } => el += m2 / (lam_abs * lam_abs),
+            StateRole::Aerodynamic { .. } => {
+                lag.0 += m2;
+                if m2 > lag.1 {
+                    lag.1 = m2;
+                    lag.2 = i;
+                }
             }
-        } else if nm.starts_with("law.") {
-            law += m2;
-            if m2 > law_best.0 {
-                law_best = (m2, i);
+            StateRole::ControlLaw { .. } => {
+                law += m2;
+                if m2 > law_best.0 {
+                    law_best = (m2, i);
+                }
             }
+            _ => {}
         }
     }
     let el = el.sqrt();
@@ -911,32 +917,31 @@ fn refine_label(model: &Model, names: &[String], v: &[C], lam: C) -> Option<Stri
         return Some(format!("lag: {}", names[lag.2]));
     }
     if law.sqrt() > 10.0 * (el + lag.0.sqrt()) && law_best.1 != usize::MAX {
-        let nm = &names[law_best.1];
-        let law_name = nm
-            .strip_prefix("law.")
-            .and_then(|s| s.rsplit_once('.'))
-            .map(|(a, _)| a)
-            .unwrap_or(nm);
-        return Some(format!("control law: {law_name}"));
+        let StateRole::ControlLaw { law: l, .. } = roles[law_best.1] else {
+            return None;
+        };
+        return Some(format!("control law: {}", model.control_laws.laws[l].name));
     }
     None
 }
 
-fn dominant_mode(model: &Model, names: &[String], v: &[C]) -> Option<String> {
-    let mut best: Option<(f64, String)> = None;
-    for (i, nm) in names.iter().enumerate() {
-        if let Some(mode) = nm.strip_prefix("eta.") {
-            let mass = model
-                .mode_index(mode)
-                .map(|k| model.modes[k].mass)
-                .unwrap_or(1.0);
-            let e = mass * (v[i].0 * v[i].0 + v[i].1 * v[i].1);
-            if best.as_ref().is_none_or(|(b, _)| e > *b) {
-                best = Some((e, mode.to_string()));
+/// The modal displacement with the largest share M_k |eta_k|^2 in the eigenvector `v` over
+/// states with `roles`: (its position in `v`, the mode).
+pub fn dominant_modal(model: &Model, roles: &[StateRole], v: &[C]) -> Option<(usize, usize)> {
+    let mut best: Option<(f64, usize, usize)> = None;
+    for (i, role) in roles.iter().enumerate() {
+        if let StateRole::ModalDisplacement { mode } = *role {
+            let e = model.structure.modes[mode].mass * (v[i].0 * v[i].0 + v[i].1 * v[i].1);
+            if best.is_none_or(|(b, _, _)| e > b) {
+                best = Some((e, i, mode));
             }
         }
     }
-    best.map(|b| b.1)
+    best.map(|(_, i, k)| (i, k))
+}
+
+fn dominant_mode(model: &Model, roles: &[StateRole], v: &[C]) -> Option<String> {
+    dominant_modal(model, roles, v).map(|(_, k)| model.structure.modes[k].name.clone())
 }
 
 fn make_unique(labels: &mut [String]) {
@@ -1038,6 +1043,7 @@ pub fn sweep(
     let mut cur_row: Vec<usize> = Vec::new();
     let mut label: Vec<String> = Vec::new();
     let mut state_names: Vec<String> = Vec::new();
+    let mut state_roles: Vec<StateRole> = Vec::new();
     // Crossings: track -> (lo end, hi end).
     let mut crossing: Vec<Option<(End, End)>> = Vec::new();
     let mut start_growing: Vec<bool> = Vec::new();
@@ -1099,6 +1105,7 @@ pub fn sweep(
                             label = closed_loop_labels(&fam, values[0], &ev, open)?;
                         }
                         state_names = ev.sys.states().names();
+                        state_roles = ev.sys.roles();
                         tracks = ev.vals.iter().map(|&l| vec![l]).collect();
                         crossing = vec![None; n];
                         start_growing = ev.vals.iter().map(|&l| growing(l)).collect();
@@ -1225,7 +1232,7 @@ pub fn sweep(
             bracket: (lo.p, hi.p),
             bisections: steps,
             flight_mechanics: is_flight_mechanics(&label[t]),
-            dominant_mode: dominant_mode(&m, &state_names, &hi.vec),
+            dominant_mode: dominant_mode(&m, &state_roles, &hi.vec),
             eigenvector: hi.vec,
         });
     }

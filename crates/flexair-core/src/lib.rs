@@ -1,11 +1,13 @@
 //! flexair-core: the flexible-aircraft model, its equations of motion, integrators and the
 //! aircraft file loader.
 //!
-//! Data flow (DESIGN.md section 2): file --[`spec::load`]--> [`spec::AircraftSpec`]
-//! --[`model::build()`]--> [`model::Model`] --> [`dynamics::Evaluator`] (an [`ode::OdeSystem`])
-//! --> [`integrate`] / [`sim`] --> [`log`] (MCAP).
+//! Data flow (ARCHITECTURE.md): file --[`spec::load`]--> [`spec::AircraftSpec`]
+//! --[`model::build()`]--> [`model::Model`] (made of [`components`]) -->
+//! [`dynamics::Evaluator`] (an [`ode::OdeSystem`]) --> [`integrate`] / [`sim`] --> [`log`]
+//! (MCAP).
 
 pub mod atmosphere;
+pub mod components;
 pub mod dynamics;
 pub mod error;
 pub mod fd;
@@ -39,8 +41,16 @@ pub struct LoadedAircraft {
 
 /// Load and validate an aircraft file (TOML or YAML by extension).
 pub fn load_aircraft(path: &Path) -> Result<LoadedAircraft, Error> {
+    load_aircraft_with(path, &components::Registry::builtin())
+}
+
+/// [`load_aircraft`] with the component factories of `registry` (for `[components]`).
+pub fn load_aircraft_with(
+    path: &Path,
+    registry: &components::Registry,
+) -> Result<LoadedAircraft, Error> {
     let source = spec::load::read_aircraft(path)?;
-    let model = Arc::new(model::build(&source)?);
+    let model = Arc::new(model::build_with(&source, registry)?);
     Ok(LoadedAircraft { model, source })
 }
 

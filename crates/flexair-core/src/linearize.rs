@@ -41,7 +41,7 @@ pub const LARGE: usize = 150;
 
 /// Relative step of the forward differences in the lag states (above [`LARGE`] states).
 pub const AFFINE_STEP: f64 = 1e-4;
-use crate::model::{ModeRole, Model, Signals};
+use crate::model::{Layout, Model, Signals, StateRole};
 use std::sync::Arc;
 
 /// A named linear model.
@@ -49,6 +49,8 @@ use std::sync::Arc;
 pub struct LinearModel {
     /// State names and units (Euler angles in place of the quaternion).
     pub states: Signals,
+    /// Blocks and roles of the states (in these coordinates), inputs and outputs.
+    pub layout: Layout,
     /// Input names and units.
     pub inputs: Signals,
     /// Output names and units.
@@ -95,10 +97,60 @@ impl LinearCoordinates {
     pub fn new(model: Arc<Model>) -> Self {
         Self { model }
     }
+    /// Index of full state `j` in linear coordinates (the four quaternion entries map to the
+    /// three Euler angles; None for the quaternion entries themselves).
+    pub fn linear_index(&self, j: usize) -> Option<usize> {
+        let q = &self.model.layout.blocks.quat;
+        if j < q.start {
+            Some(j)
+        } else if j < q.end {
+            None
+        } else {
+            Some(j - 1)
+        }
+    }
+
+    /// The model's layout in linear coordinates: the quaternion block holds phi, theta, psi.
+    pub fn layout(&self) -> Layout {
+        let full = &self.model.layout;
+        let q0 = full.blocks.quat.start;
+        let shift = |r: &std::ops::Range<usize>| {
+            let f = |j: usize| if j > q0 { j - 1 } else { j };
+            f(r.start)..f(r.end)
+        };
+        let b = &full.blocks;
+        let blocks = crate::model::StateBlocks {
+            pos_n: b.pos_n.clone(),
+            quat: q0..q0 + 3,
+            vel_b: shift(&b.vel_b),
+            omega_b: shift(&b.omega_b),
+            eta: shift(&b.eta),
+            eta_dot: shift(&b.eta_dot),
+            actuators: shift(&b.actuators),
+            engines: shift(&b.engines),
+            lags: shift(&b.lags),
+            laws: shift(&b.laws),
+            components: shift(&b.components),
+        };
+        let mut states = Vec::with_capacity(full.states.len() - 1);
+        for (i, r) in full.states.iter().enumerate() {
+            if i == q0 {
+                states.extend((0..3).map(|axis| StateRole::Euler { axis }));
+            } else if !full.blocks.quat.contains(&i) {
+                states.push(*r);
+            }
+        }
+        Layout {
+            blocks,
+            states,
+            ..full.clone()
+        }
+    }
+
     /// Names and units of the linear states.
     pub fn states(&self) -> Signals {
         let mut s = Signals::default();
-        let q = self.model.blocks.quat.clone();
+        let q = self.model.layout.blocks.quat.clone();
         for (i, sig) in self.model.states.signals.iter().enumerate() {
             if i == q.start {
                 s.push("phi", "rad");
@@ -112,7 +164,7 @@ impl LinearCoordinates {
     }
     /// Full state from linear state.
     pub fn to_full(&self, xl: &[f64], x: &mut [f64]) {
-        let q0 = self.model.blocks.quat.start;
+        let q0 = self.model.layout.blocks.quat.start;
         x[..q0].copy_from_slice(&xl[..q0]);
         let q = quat_from_euler(xl[q0], xl[q0 + 1], xl[q0 + 2]);
         x[q0..q0 + 4].copy_from_slice(&q);
@@ -120,7 +172,7 @@ impl LinearCoordinates {
     }
     /// Linear state from full state.
     pub fn to_linear(&self, x: &[f64], xl: &mut [f64]) {
-        let q0 = self.model.blocks.quat.start;
+        let q0 = self.model.layout.blocks.quat.start;
         xl[..q0].copy_from_slice(&x[..q0]);
         let e = crate::dynamics::euler_from_dcm(&crate::dynamics::dcm_from_quat(&x[q0..q0 + 4]));
         xl[q0..q0 + 3].copy_from_slice(&e);
@@ -128,7 +180,7 @@ impl LinearCoordinates {
     }
     /// Derivative of the linear state from the full derivative (Euler kinematics).
     pub fn derivative(&self, xl: &[f64], dx: &[f64], dxl: &mut [f64]) {
-        let b = &self.model.blocks;
+        let b = &self.model.layout.blocks;
         let q0 = b.quat.start;
         dxl[..q0].copy_from_slice(&dx[..q0]);
         let (phi, theta) = (xl[q0], xl[q0 + 1]);
@@ -196,12 +248,14 @@ pub fn linearize(eval: &mut Evaluator, x0: &[f64], u0: &[f64]) -> Result<LinearM
             richardson_jacobian(f, z, &ones[..z.len()], 1e-3, rows, out, w)
         }
     };
+    let aero = model.aero.structure();
     if n > LARGE {
-        // The lag states enter f and h affinely (module docs): one forward difference each.
-        // Past the Euler angles, linear state j is full state j + 1 (one quaternion entry less).
-        let (lags, q0) = (&model.blocks.lags, model.blocks.quat.start);
+        // The aerodynamic states enter f and h affinely when the model says so (module docs):
+        // one forward difference each. Past the Euler angles, linear state j is full state
+        // j + 1 (one quaternion entry less).
+        let q0 = model.layout.blocks.quat.start;
         let affine: Vec<bool> = (0..n)
-            .map(|j| j >= q0 + 3 && lags.contains(&(j + 1)))
+            .map(|j| aero.affine && j >= q0 + 3 && aero.states.contains(&(j + 1)))
             .collect();
         mixed_jacobian(
             &mut fx,
@@ -238,6 +292,7 @@ pub fn linearize(eval: &mut Evaluator, x0: &[f64], u0: &[f64]) -> Result<LinearM
     let (b, d) = split(&ju, m);
     Ok(LinearModel {
         states,
+        layout: lc.layout(),
         inputs: model.inputs.clone(),
         outputs: model.outputs.clone(),
         a,
@@ -300,6 +355,53 @@ pub fn eigenvalues(a: &[f64], n: usize) -> Result<Vec<(f64, f64)>, Error> {
     Ok(v.into_iter().map(|c| (c.re, c.im)).collect())
 }
 
+/// Where the states the classification reads are, from the layout (None: not a state of the
+/// analysed system, e.g. a rigid state of a clamped model).
+struct Roles {
+    pos: [Option<usize>; 3],
+    euler: [Option<usize>; 3],
+    vel: [Option<usize>; 3],
+    rate: [Option<usize>; 3],
+    /// Per kept mode.
+    eta: Vec<Option<usize>>,
+    eta_dot: Vec<Option<usize>>,
+    /// Per surface.
+    actuator: Vec<Option<usize>>,
+    actuator_rate: Vec<Option<usize>>,
+    /// Per engine.
+    engine: Vec<Option<usize>>,
+}
+
+impl Roles {
+    fn new(model: &Model, lin: &LinearModel) -> Self {
+        let find = |role: StateRole| lin.layout.state(role);
+        let axes = |f: fn(usize) -> StateRole| [0, 1, 2].map(|a| find(f(a)));
+        let nk = model.structure.modes.len();
+        let ns = model.actuators.surfaces.len();
+        Self {
+            pos: axes(|axis| StateRole::Position { axis }),
+            euler: axes(|axis| StateRole::Euler { axis }),
+            vel: axes(|axis| StateRole::Velocity { axis }),
+            rate: axes(|axis| StateRole::Rate { axis }),
+            eta: (0..nk)
+                .map(|mode| find(StateRole::ModalDisplacement { mode }))
+                .collect(),
+            eta_dot: (0..nk)
+                .map(|mode| find(StateRole::ModalRate { mode }))
+                .collect(),
+            actuator: (0..ns)
+                .map(|surface| find(StateRole::ActuatorPosition { surface }))
+                .collect(),
+            actuator_rate: (0..ns)
+                .map(|surface| find(StateRole::ActuatorRate { surface }))
+                .collect(),
+            engine: (0..model.propulsion.engines.len())
+                .map(|engine| find(StateRole::EngineThrust { engine }))
+                .collect(),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Group {
     Zero,
@@ -337,7 +439,7 @@ pub fn modal_analysis_of(
         vecs.len(),
         lin.n()
     );
-    let ix = |name: &str| lin.states.index(name);
+    let at = Roles::new(model, lin);
     let vt = lin.y0[crate::model::out::AIRSPEED].max(1.0);
     let mut groups = Vec::new();
     for (k, &(re, im)) in vals.iter().enumerate() {
@@ -350,49 +452,43 @@ pub fn modal_analysis_of(
         let g = if lam < 1e-7 {
             Group::Zero
         } else {
-            let ke_long = model.mass * (mag(ix("u")).powi(2) + mag(ix("w")).powi(2))
-                + model.inertia[(1, 1)] * mag(ix("q")).powi(2);
-            let ke_lat = model.mass * mag(ix("v")).powi(2)
-                + model.inertia[(0, 0)] * mag(ix("p")).powi(2)
-                + model.inertia[(2, 2)] * mag(ix("r")).powi(2);
-            let mut ke_el: Vec<f64> = Vec::new();
-            for md in &model.modes {
-                ke_el.push(match md.role {
-                    ModeRole::Dynamic { .. } => {
-                        md.mass * mag(ix(&format!("eta_dot.{}", md.name))).powi(2)
-                    }
-                    ModeRole::Residualized { .. } => 0.0,
-                });
-            }
+            let [u, vv, w] = at.vel.map(mag);
+            let [p, q, r] = at.rate.map(mag);
+            let [phi, theta, _] = at.euler.map(mag);
+            let ke_long = model.mass * (u.powi(2) + w.powi(2)) + model.inertia[(1, 1)] * q.powi(2);
+            let ke_lat = model.mass * vv.powi(2)
+                + model.inertia[(0, 0)] * p.powi(2)
+                + model.inertia[(2, 2)] * r.powi(2);
+            let ke_el: Vec<f64> = (0..model.structure.modes.len())
+                .map(|j| match at.eta_dot[j] {
+                    Some(i) => model.structure.modes[j].mass * mag(Some(i)).powi(2),
+                    None => 0.0,
+                })
+                .collect();
             // Normalised displacements: rigid angles and velocity ratios vs subsystem states.
             let rigid = [
-                mag(ix("u")) / vt,
-                mag(ix("v")) / vt,
-                mag(ix("w")) / vt,
-                mag(ix("p")) / lam,
-                mag(ix("q")) / lam,
-                mag(ix("r")) / lam,
-                mag(ix("phi")),
-                mag(ix("theta")),
+                u / vt,
+                vv / vt,
+                w / vt,
+                p / lam,
+                q / lam,
+                r / lam,
+                phi,
+                theta,
             ]
             .into_iter()
             .fold(0.0, f64::max);
-            let elastic_disp = model
-                .modes
-                .iter()
-                .map(|md| mag(ix(&format!("eta.{}", md.name))))
-                .fold(0.0, f64::max);
+            let elastic_disp = at.eta.iter().map(|&i| mag(i)).fold(0.0, f64::max);
             let mut act_best = (0.0, 0usize);
-            for (i, s) in model.surfaces.iter().enumerate() {
-                let a = mag(ix(&format!("surface.{}", s.name)))
-                    .max(mag(ix(&format!("surface_rate.{}", s.name))) / lam);
+            for i in 0..model.actuators.surfaces.len() {
+                let a = mag(at.actuator[i]).max(mag(at.actuator_rate[i]) / lam);
                 if a > act_best.0 {
                     act_best = (a, i);
                 }
             }
             let mut eng_best = (0.0, 0usize);
-            for (i, e) in model.engines.iter().enumerate() {
-                let a = mag(ix(&format!("engine.{}.thrust", e.name))) / e.max_thrust;
+            for (i, e) in model.propulsion.engines.iter().enumerate() {
+                let a = mag(at.engine[i]) / e.max_thrust;
                 if a > eng_best.0 {
                     eng_best = (a, i);
                 }
@@ -414,9 +510,9 @@ pub fn modal_analysis_of(
                 Group::Longitudinal
             } else if ke_total > 0.0 && ke_lat > ke_long {
                 Group::Lateral
-            } else if mag(ix("theta")) >= mag(ix("phi")).max(mag(ix("psi"))) {
+            } else if mag(at.euler[1]) >= mag(at.euler[0]).max(mag(at.euler[2])) {
                 Group::Longitudinal
-            } else if mag(ix("phi")) + mag(ix("psi")) > 0.0 {
+            } else if mag(at.euler[0]) + mag(at.euler[2]) > 0.0 {
                 Group::Lateral
             } else {
                 Group::Other
@@ -489,16 +585,15 @@ pub fn modal_analysis_of(
         match groups[k] {
             Group::Zero => {
                 let v = &vecs[k];
-                let mag = |nm: &str| {
-                    ix(nm)
-                        .map(|i| (v[i].0.powi(2) + v[i].1.powi(2)).sqrt())
+                let mag = |i: Option<usize>| {
+                    i.map(|i| (v[i].0.powi(2) + v[i].1.powi(2)).sqrt())
                         .unwrap_or(0.0)
                 };
                 let cands = [
-                    ("x_n", "position north"),
-                    ("y_n", "position east"),
-                    ("z_n", "altitude"),
-                    ("psi", "heading"),
+                    (at.pos[0], "position north"),
+                    (at.pos[1], "position east"),
+                    (at.pos[2], "altitude"),
+                    (at.euler[2], "heading"),
                 ];
                 let best = cands
                     .iter()
@@ -507,9 +602,11 @@ pub fn modal_analysis_of(
                     .unwrap_or("kinematic");
                 names[k] = format!("kinematic: {best}");
             }
-            Group::Elastic(j) => names[k] = format!("elastic: {}", model.modes[j].name),
-            Group::Actuator(i) => names[k] = format!("actuator: {}", model.surfaces[i].name),
-            Group::Engine(i) => names[k] = format!("engine: {}", model.engines[i].name),
+            Group::Elastic(j) => names[k] = format!("elastic: {}", model.structure.modes[j].name),
+            Group::Actuator(i) => {
+                names[k] = format!("actuator: {}", model.actuators.surfaces[i].name)
+            }
+            Group::Engine(i) => names[k] = format!("engine: {}", model.propulsion.engines[i].name),
             Group::Other => names[k] = "other".into(),
             _ => {}
         }

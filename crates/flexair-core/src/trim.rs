@@ -383,7 +383,7 @@ impl<'a> Problem<'a> {
         for i in 0..model.n_inputs() {
             unknowns.push(Unknown::Input(i));
         }
-        for (k, m) in model.modes.iter().enumerate() {
+        for (k, m) in model.structure.modes.iter().enumerate() {
             if matches!(m.role, ModeRole::Dynamic { .. }) {
                 unknowns.push(Unknown::Eta(k));
                 residuals.push(Residual::Modal(k));
@@ -501,12 +501,12 @@ impl<'a> Problem<'a> {
         );
         for (j, u) in self.unknowns.iter().enumerate() {
             if let Unknown::Eta(k) = *u
-                && let ModeRole::Dynamic { eta, .. } = self.model.modes[k].role
+                && let ModeRole::Dynamic { eta, .. } = self.model.structure.modes[k].role
             {
                 self.x[eta] = z[j];
             }
         }
-        if self.model.control_laws.is_empty() && self.model.blocks.lags.is_empty() {
+        if self.model.control_laws.is_empty() && self.model.layout.blocks.lags.is_empty() {
             self.eval.set_equilibrium_subsystems(&mut self.x, &self.u);
         } else {
             self.eval.set_equilibrium(&mut self.x, &self.u);
@@ -517,8 +517,8 @@ impl<'a> Problem<'a> {
         self.assemble(z);
         self.eval
             .eval(0.0, &self.x, &self.u, &mut self.dx, Some(&mut self.y), None);
-        let b = &self.model.blocks;
-        let rot = 0.5 * self.model.span / G0;
+        let b = &self.model.layout.blocks;
+        let rot = 0.5 * self.model.reference.span / G0;
         let mut wt = 0.0;
         for (j, u) in self.unknowns.iter().enumerate() {
             if *u == Unknown::TurnRate {
@@ -530,7 +530,7 @@ impl<'a> Problem<'a> {
                 Residual::Accel(k) if k < 3 => self.dx[b.vel_b.start + k] / G0,
                 Residual::Accel(k) => self.dx[b.omega_b.start + k - 3] * rot,
                 Residual::Modal(k) => {
-                    let m = &self.model.modes[k];
+                    let m = &self.model.structure.modes[k];
                     let ModeRole::Dynamic { eta_dot, .. } = m.role else {
                         unreachable!("modal residuals are built for dynamic modes only")
                     };
@@ -569,7 +569,10 @@ impl<'a> Problem<'a> {
             Residual::Accel(3) => "roll moment".into(),
             Residual::Accel(4) => "pitch moment".into(),
             Residual::Accel(_) => "yaw moment".into(),
-            Residual::Modal(k) => format!("generalized force of mode {}", self.model.modes[k].name),
+            Residual::Modal(k) => format!(
+                "generalized force of mode {}",
+                self.model.structure.modes[k].name
+            ),
             Residual::Gamma => "flight-path angle".into(),
             Residual::Phi => "bank angle".into(),
             Residual::TurnRate => "turn rate".into(),
@@ -584,9 +587,12 @@ impl<'a> Problem<'a> {
         let m = &self.model;
         match self.residuals[i] {
             Residual::Accel(k) if k < 3 => (r * G0 * m.mass, "N"),
-            Residual::Accel(k) => (r * G0 / (0.5 * m.span) * m.inertia[(k - 3, k - 3)], "N m"),
+            Residual::Accel(k) => (
+                r * G0 / (0.5 * m.reference.span) * m.inertia[(k - 3, k - 3)],
+                "N m",
+            ),
             Residual::Modal(k) => {
-                let md = &m.modes[k];
+                let md = &m.structure.modes[k];
                 (r * md.omega * md.omega * md.mass, "N")
             }
             Residual::Gamma | Residual::Phi | Residual::Beta => (r.to_degrees(), "deg"),
@@ -604,7 +610,7 @@ impl<'a> Problem<'a> {
             Unknown::TurnRate => "turn_rate".into(),
             Unknown::PitchRate => "pitch_rate".into(),
             Unknown::Input(i) => self.model.inputs.signals[i].name.clone(),
-            Unknown::Eta(k) => format!("eta.{}", self.model.modes[k].name),
+            Unknown::Eta(k) => format!("eta.{}", self.model.structure.modes[k].name),
         }
     }
 
@@ -974,7 +980,7 @@ fn warm_start(pb: &Problem, w: &OperatingPoint, z: &mut [f64]) {
             Unknown::Phi => w.y[out::PHI],
             Unknown::Theta => w.y[out::THETA],
             Unknown::Input(i) => w.u[i],
-            Unknown::Eta(k) => match m.modes[k].role {
+            Unknown::Eta(k) => match m.structure.modes[k].role {
                 ModeRole::Dynamic { eta, .. } => w.x[eta],
                 ModeRole::Residualized { .. } => 0.0,
             },

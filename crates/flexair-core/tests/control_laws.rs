@@ -31,7 +31,10 @@ fn transfer_function_is_realised_in_controllable_canonical_form() {
     )))
     .unwrap()
     .model;
-    assert_eq!(m.states.index("law.pd.x1"), Some(m.blocks.laws.start));
+    assert_eq!(
+        m.states.index("law.pd.x1"),
+        Some(m.layout.blocks.laws.start)
+    );
     let mut e = Evaluator::new(m.clone());
     let op = trim(
         &mut e,
@@ -55,7 +58,7 @@ fn transfer_function_is_realised_in_controllable_canonical_form() {
     assert!(close(a("surface.elevator", "law.pd.x1"), g * 3.0 / tau));
     assert!(close(a("surface.elevator", "law.pd.x2"), g * 2.0 / tau));
     // At the trim (q = 0) the law state is at rest.
-    for i in m.blocks.laws.clone() {
+    for i in m.layout.blocks.laws.clone() {
         assert!(op.dx[i].abs() < 1e-12);
     }
 }

@@ -94,7 +94,7 @@ fn every_solver_steps_without_allocating() {
     let e = flexair_core::dynamics::Evaluator::new(m.clone());
     let mut x0 = e.initial_state();
     // Displace the first mode so that Newton has work to do.
-    x0[m.blocks.eta.start] += 0.05;
+    x0[m.layout.blocks.eta.start] += 0.05;
     for &solver in flexair_core::integrate::SOLVER_NAMES {
         let mut s = flexair_core::sim::Simulator::new(
             e.clone(),

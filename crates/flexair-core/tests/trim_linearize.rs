@@ -580,7 +580,7 @@ fn lag_columns_of_large_models_are_exact_forward_differences() {
     let model = a.model;
     let op = flexair_core::flutter::level_state(&model, 120.0, 3000.0);
     let mut x0 = op.x.clone();
-    let b = model.blocks.clone();
+    let b = model.layout.blocks.clone();
     // Elastic displacements and rates, lag states and body rates away from zero.
     for (k, i) in (b.lags.start..b.lags.end).enumerate() {
         x0[i] = 1e-3 * ((k as f64 * 0.37).sin());

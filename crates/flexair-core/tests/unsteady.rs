@@ -89,7 +89,7 @@ fn gaf_probe(
 #[test]
 fn roger_lag_states_follow_the_realisation() {
     let m = model(&roger(&[(0.3, 1.0)], "[0.2, 0.9]"));
-    let g = m.gaf.as_ref().unwrap();
+    let g = m.gaf().unwrap();
     assert_eq!(g.n_lag_states, 8);
     assert_eq!(m.states.signals[g.lag_start].name, "lag1.alpha");
     let mut e = Evaluator::new(m.clone());
@@ -138,7 +138,7 @@ fn minimum_state_lag_states_follow_the_realisation() {
     let m = model(&with_gaf(&format!(
         "[gaf]\nreference_semichord_m = 1.0\noutputs = [\"fz\", \"my\", \"bending_1\"]\ninputs = [\"alpha\", \"q_nd\", \"elevator\", \"bending_1\"]\n[gaf.unsteady]\nkind = \"minimum_state\"\n[[gaf.unsteady.models]]\nmach = 0.3\na0 = {QS_A0}\na1 = {QS_A1}\nr = {r:?}\nd = {d:?}\ne = {em:?}\n"
     )));
-    let g = m.gaf.as_ref().unwrap();
+    let g = m.gaf().unwrap();
     assert_eq!(g.n_lag_states, 2);
     assert_eq!(m.states.signals[g.lag_start].name, "lag1");
     let mut e = Evaluator::new(m.clone());
@@ -202,7 +202,7 @@ fn lag_terms_vanish_at_trim_so_roger_and_quasi_steady_trims_agree() {
         assert!((x - y).abs() < 1e-9, "{:?} vs {:?}", a.u, b.u);
     }
     assert!((a.y[out::ALPHA] - b.y[out::ALPHA]).abs() < 1e-10);
-    let g = rg.gaf.as_ref().unwrap();
+    let g = rg.gaf().unwrap();
     for i in g.lag_start..g.lag_start + g.n_lag_states {
         assert!(b.dx[i].abs() < 1e-9, "lag derivative {} at trim", b.dx[i]);
     }
@@ -225,7 +225,7 @@ fn lag_terms_vanish_at_trim_so_roger_and_quasi_steady_trims_agree() {
 #[test]
 fn interpolation_is_exact_at_nodes_and_continuous_between() {
     let two = model(&roger(&[(0.2, 1.0), (0.5, 1.6)], "[0.2, 0.9]"));
-    let g = two.gaf.as_ref().unwrap();
+    let g = two.gaf().unwrap();
     let (w, out) = g.weights(0.2);
     assert_eq!(w[0], (0, 1.0));
     assert!(!out);
@@ -234,7 +234,7 @@ fn interpolation_is_exact_at_nodes_and_continuous_between() {
     assert!(w.iter().any(|&(i, wi)| i == 1 && wi == 1.0));
     // At the node Mach the two-node model equals the single-node model exactly.
     let one = model(&roger(&[(0.5, 1.6)], "[0.2, 0.9]"));
-    let g1 = one.gaf.as_ref().unwrap();
+    let g1 = one.gaf().unwrap();
     let w2 = g.weights(0.5).0;
     let w1 = g1.weights(0.5).0;
     for k in 0..3 {
@@ -399,7 +399,7 @@ fn fitting_recovers_known_roger_coefficients_through_the_file() {
     g.unsteady.as_mut().unwrap().models = models;
     let written = toml::to_string(&spec).unwrap();
     let m = model(&written);
-    assert_eq!(m.gaf.as_ref().unwrap().n_lag_states, 4);
+    assert_eq!(m.gaf().unwrap().n_lag_states, 4);
 }
 
 #[test]

@@ -536,12 +536,22 @@ impl PyAircraft {
     /// Kept elastic modes (dynamic and residualized), file order.
     #[getter]
     fn mode_names(&self) -> Vec<String> {
-        self.model().modes.iter().map(|m| m.name.clone()).collect()
+        self.model()
+            .structure
+            .modes
+            .iter()
+            .map(|m| m.name.clone())
+            .collect()
     }
     /// Points on the airframe.
     #[getter]
     fn point_names(&self) -> Vec<String> {
-        self.model().points.iter().map(|p| p.name.clone()).collect()
+        self.model()
+            .structure
+            .points
+            .iter()
+            .map(|p| p.name.clone())
+            .collect()
     }
     /// The file's initial state (still air).
     #[getter]

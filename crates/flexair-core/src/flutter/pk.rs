@@ -144,6 +144,7 @@ impl ModalQ {
         }
         let modes: Vec<String> = a
             .model
+            .structure
             .modes
             .iter()
             .filter(|m| matches!(m.role, ModeRole::Dynamic { .. }))
@@ -259,6 +260,7 @@ fn aero_err(e: flexair_aero::aero_error::UnsteadyAeroError) -> Error {
 pub fn structure(a: &LoadedAircraft) -> Result<(StructuralModel, Vec<String>), Error> {
     let modes: Vec<_> = a
         .model
+        .structure
         .modes
         .iter()
         .filter(|m| matches!(m.role, ModeRole::Dynamic { .. }))
@@ -366,8 +368,7 @@ pub fn sweep(
     let q = ModalQ::new(aircraft)?;
     let gaf = aircraft
         .model
-        .gaf
-        .as_ref()
+        .gaf()
         .ok_or_else(|| Error::invalid("gaf", "p-k needs tabulated Q(ik)"))?;
     let air = Atmosphere::new().at_geometric(opts.altitude);
     // p-k mode j is the j-th in-vacuo frequency (ascending).

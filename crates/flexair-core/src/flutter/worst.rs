@@ -410,19 +410,8 @@ pub fn verify(
     let st = operating_state(&m, v, opts, None)?;
     let sys = system_at_state(&m, v, st, opts)?;
     let (lam, vec) = follow(&sys, &inst.eigenvector, inst.eigenvalue)?;
-    let names = sys.states().names();
     // Dominant modal coordinate of the eigenvector.
-    let mut dom = None;
-    for (i, nm) in names.iter().enumerate() {
-        if let Some(mode) = nm.strip_prefix("eta.") {
-            let mass = m.mode_index(mode).map(|k| m.modes[k].mass).unwrap_or(1.0);
-            let e = mass * (vec[i].0 * vec[i].0 + vec[i].1 * vec[i].1);
-            if dom.is_none_or(|(b, _): (f64, usize)| e > b) {
-                dom = Some((e, i));
-            }
-        }
-    }
-    let Some((_, di)) = dom else {
+    let Some((di, _)) = super::dominant_modal(&m, &sys.roles(), &vec) else {
         return Err(Error::invalid(
             "verify",
             "the critical eigenvector has no modal coordinate",
@@ -442,7 +431,7 @@ pub fn verify(
     let lc = LinearCoordinates::new(Arc::clone(&m));
     let mut x0 = sys.state.x.clone();
     lc.to_full(&xl, &mut x0);
-    let signal = names[di].clone();
+    let signal = sys.states().signals[di].name.clone();
     let sig_full = m
         .states
         .index(&signal)

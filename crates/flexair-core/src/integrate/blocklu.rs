@@ -756,7 +756,7 @@ mod tests {
             assert!(lu.factor(3.64e3, &jac));
             // Every lag state (4 per GAF input; the inputs are alpha and the modes) is
             // eliminated: z_l' = -(V/b) beta_l (z_l + xi) reads no other lag state.
-            let lags = m.blocks.lags.clone();
+            let lags = m.layout.blocks.lags.clone();
             assert_eq!(lags.len(), 4 * (modes + 1));
             assert!(
                 lags.clone().all(|i| lu.sel.in_e[i]),
@@ -766,7 +766,7 @@ mod tests {
             // Second level: the modal displacements whose stiffness the shift dominates
             // (`s >= 0.1 max |S_ri|`): all of the 5- and 20-mode models (2 to 7.7 Hz), 95 of
             // the 100-mode one (up to 31.7 Hz) at this step.
-            let eta = m.blocks.eta.clone();
+            let eta = m.layout.blocks.eta.clone();
             let second = (lu.schur.sel.elim.iter())
                 .filter(|&&p| eta.contains(&lu.sel.kept[p]))
                 .count();

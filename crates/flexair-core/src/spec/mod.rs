@@ -51,6 +51,10 @@ pub struct AircraftSpec {
     /// Linear feedback laws from outputs to commands.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub control_laws: Vec<ControlLawSpec>,
+    /// Registered components by kind (`[[components.KIND]]`), built by the factories of a
+    /// [`crate::components::Registry`]; each entry is checked by its factory.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub components: BTreeMap<String, Vec<serde_json::Value>>,
     /// Initial condition used by `flexair simulate` without `--trim`.
     pub initial: InitialSpec,
 }

@@ -1,0 +1,127 @@
+//! The environment component: atmosphere, gravity and wind, and the rigid-body motion and air
+//! data of one evaluation (docs/physics.md, *Frames and units*, *Air data*).
+//!
+//! From the state: C_nb from the quaternion, V and Omega in body axes, the geometric altitude
+//! h = -z_n, the U.S. Standard Atmosphere 1976 at h (density rho, speed of sound a), gravity
+//! g_b = C_bn [0, 0, g], the air-relative velocity v_air = V - C_bn w_n (w_n the wind in NED),
+//! the airspeed V_t = |v_air|, alpha = atan2(w, u), beta = asin(v / V_t) (0 below 1e-9 m/s),
+//! qbar = 1/2 rho V_t^2 (0 in vacuum) and the aerodynamic variables of the build-up: Mach
+//! V_t / a, p_hat = p b / 2V_t, q_hat = q c / 2V_t, r_hat = r b / 2V_t (0 below 1e-6 m/s).
+
+use crate::atmosphere::{Atmosphere, G0};
+use crate::dynamics::kinematics::dcm_from_quat;
+use crate::dynamics::state::{AirData, RigidMotion};
+use crate::model::{Reference, StateBlocks, var};
+use nalgebra::Vector3;
+
+/// Constant environment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Environment {
+    /// Wind velocity in NED (m/s), the velocity of the air mass. Default calm.
+    pub wind_n: Vector3<f64>,
+    /// Gravitational acceleration along NED z (m/s^2). Default g0 = 9.80665 (flat Earth,
+    /// constant with altitude); tests set 0 for motion in vacuum.
+    pub gravity: f64,
+    /// Whether the aircraft is in air (false: vacuum, qbar = 0 and no aerodynamic loads).
+    /// Default true.
+    pub air: bool,
+    /// The atmosphere model (U.S. Standard Atmosphere 1976).
+    pub atmosphere: Atmosphere,
+}
+
+impl Default for Environment {
+    fn default() -> Self {
+        Self {
+            wind_n: Vector3::zeros(),
+            gravity: G0,
+            air: true,
+            atmosphere: Atmosphere::new(),
+        }
+    }
+}
+
+impl Environment {
+    /// Rigid motion and air data at the state `x` (module docs); the aerodynamic variables of
+    /// the flight condition into `vars`.
+    #[inline]
+    pub fn evaluate(
+        &self,
+        blocks: &StateBlocks,
+        reference: &Reference,
+        x: &[f64],
+        vars: &mut [f64],
+    ) -> (RigidMotion, AirData) {
+        let qv = &x[blocks.quat.clone()];
+        let c_nb = dcm_from_quat(qv);
+        let c_bn = c_nb.transpose();
+        let b = blocks;
+        let vel = Vector3::new(x[b.vel_b.start], x[b.vel_b.start + 1], x[b.vel_b.start + 2]);
+        let omega = Vector3::new(
+            x[b.omega_b.start],
+            x[b.omega_b.start + 1],
+            x[b.omega_b.start + 2],
+        );
+        let h = -x[b.pos_n.start + 2];
+        let atm = self.atmosphere.at_geometric(h);
+        let g_b = c_bn * Vector3::new(0.0, 0.0, self.gravity);
+        let v_air = vel - c_bn * self.wind_n;
+        let vt = v_air.norm();
+        let (alpha, beta) = if vt > 1e-9 {
+            (
+                v_air.z.atan2(v_air.x),
+                (v_air.y / vt).clamp(-1.0, 1.0).asin(),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let qbar = if self.air {
+            0.5 * atm.density * vt * vt
+        } else {
+            0.0
+        };
+        let inv2v = if vt > 1e-6 { 0.5 / vt } else { 0.0 };
+        vars[var::ALPHA] = alpha;
+        vars[var::BETA] = beta;
+        vars[var::MACH] = vt / atm.speed_of_sound;
+        vars[var::ALTITUDE] = h;
+        vars[var::AIRSPEED] = vt;
+        vars[var::QBAR] = qbar;
+        vars[var::P_HAT] = omega.x * reference.span * inv2v;
+        vars[var::Q_HAT] = omega.y * reference.chord * inv2v;
+        vars[var::R_HAT] = omega.z * reference.span * inv2v;
+        (
+            RigidMotion {
+                c_nb,
+                c_bn,
+                vel_b: vel,
+                omega_b: omega,
+                altitude: h,
+                gravity_b: g_b,
+                vel_dot: Vector3::zeros(),
+                omega_dot: Vector3::zeros(),
+            },
+            AirData {
+                density: atm.density,
+                speed_of_sound: atm.speed_of_sound,
+                v_air_b: v_air,
+                airspeed: vt,
+                alpha,
+                beta,
+                qbar,
+            },
+        )
+    }
+
+    /// Altitude and Mach number at the state `x` (for equilibria of subsystems, which need no
+    /// other air data): `vars` gets only [`var::ALTITUDE`] and [`var::MACH`].
+    pub fn altitude_and_mach(&self, blocks: &StateBlocks, x: &[f64], vars: &mut [f64]) {
+        let h = -x[blocks.pos_n.start + 2];
+        let air = self.atmosphere.at_geometric(h);
+        let c_nb = dcm_from_quat(&x[blocks.quat.clone()]);
+        let b = blocks;
+        let v_air = Vector3::new(x[b.vel_b.start], x[b.vel_b.start + 1], x[b.vel_b.start + 2])
+            - c_nb.transpose() * self.wind_n;
+        vars[var::ALTITUDE] = h;
+        vars[var::MACH] = v_air.norm() / air.speed_of_sound;
+    }
+}

@@ -1,0 +1,114 @@
+//! `[aero]`: the rigid coefficient build-up.
+
+use super::Ctx;
+use super::convert::table;
+use super::mass::Body;
+use crate::components::aero::rigid::RigidAero;
+use crate::model::{ForceAxes, var};
+use crate::spec::{AircraftSpec, TermSpec};
+use flexair_aero::buildup::{BuildUp, Coefficient, Term, TermValue};
+
+/// Resolves the aerodynamic variable names (the fixed variables and the surfaces).
+struct Vars<'a> {
+    surfaces: Vec<&'a str>,
+    allowed: String,
+}
+
+impl Vars<'_> {
+    fn resolve(&self, n: &str) -> Option<usize> {
+        var::NAMES.iter().position(|v| *v == n).or_else(|| {
+            self.surfaces
+                .iter()
+                .position(|v| *v == n)
+                .map(|i| var::SURFACE0 + i)
+        })
+    }
+}
+
+/// One coefficient: its terms with resolved factors and tables.
+fn coefficient(cx: &mut Ctx, vars: &Vars, name: &str, terms: &[TermSpec]) -> Coefficient {
+    let mut out = Coefficient::default();
+    let resolve = |n: &str| vars.resolve(n);
+    for (i, t) in terms.iter().enumerate() {
+        let p = format!("aero.{name}[{i}]");
+        let mut factors = Vec::new();
+        for (k, f) in t.factors.iter().enumerate() {
+            match vars.resolve(f) {
+                Some(ix) => factors.push(ix),
+                None => cx.err(
+                    format!("{p}.factors[{k}]"),
+                    format!("unknown factor `{f}`; expected one of: {}", vars.allowed),
+                ),
+            }
+        }
+        let value = match (&t.constant, &t.table) {
+            (Some(c), None) => Some(TermValue::Constant(*c)),
+            (None, Some(tb)) => {
+                table(cx, &format!("{p}.table"), tb, &resolve, &vars.allowed).map(TermValue::Table)
+            }
+            (Some(_), Some(_)) => {
+                cx.err(p.clone(), "give either `constant` or `table`, not both");
+                None
+            }
+            (None, None) => {
+                cx.err(p.clone(), "a term needs `constant` or `table`");
+                None
+            }
+        };
+        if let Some(value) = value {
+            out.terms.push(Term { value, factors });
+        }
+    }
+    out
+}
+
+pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec, body: &Body) -> RigidAero {
+    let surfaces: Vec<&str> = s.surfaces.iter().map(|x| x.name.as_str()).collect();
+    let allowed = {
+        let mut v: Vec<&str> = var::NAMES.to_vec();
+        v.extend(surfaces.iter());
+        v.join(", ")
+    };
+    let vars = Vars { surfaces, allowed };
+    let ax = s.aero.force_axes;
+    let (f_names, f_terms): ([&str; 3], [&Vec<TermSpec>; 3]) = match ax {
+        ForceAxes::Wind => (["CL", "CD", "CY"], [&s.aero.cl, &s.aero.cd, &s.aero.cy]),
+        ForceAxes::Body => (["CX", "CY", "CZ"], [&s.aero.cx, &s.aero.cy, &s.aero.cz]),
+    };
+    let unused: &[(&str, &Vec<TermSpec>)] = match ax {
+        ForceAxes::Wind => &[("CX", &s.aero.cx), ("CZ", &s.aero.cz)],
+        ForceAxes::Body => &[("CL", &s.aero.cl), ("CD", &s.aero.cd)],
+    };
+    for (n, v) in unused {
+        if !v.is_empty() {
+            let axes = match ax {
+                ForceAxes::Wind => "wind",
+                ForceAxes::Body => "body",
+            };
+            cx.err(
+                format!("aero.{n}"),
+                format!(
+                    "`{n}` does not belong to force_axes = \"{axes}\"; use {}",
+                    f_names.join(", ")
+                ),
+            );
+        }
+    }
+    let buildup = BuildUp {
+        forces: [
+            coefficient(cx, &vars, f_names[0], f_terms[0]),
+            coefficient(cx, &vars, f_names[1], f_terms[1]),
+            coefficient(cx, &vars, f_names[2], f_terms[2]),
+        ],
+        moments: [
+            coefficient(cx, &vars, "Cl", &s.aero.croll),
+            coefficient(cx, &vars, "Cm", &s.aero.cpitch),
+            coefficient(cx, &vars, "Cn", &s.aero.cyaw),
+        ],
+    };
+    RigidAero {
+        force_axes: ax,
+        buildup,
+        reference: body.reference,
+    }
+}

@@ -1,0 +1,110 @@
+//! The `/loads` signals and `[initial]`: the initial condition.
+
+use super::convert::DEG;
+use super::{Ctx, Layouts};
+use crate::components::Installed;
+use crate::model::{InitialCondition, ModeRole, Signals, Structure};
+use crate::spec::AircraftSpec;
+use nalgebra::Vector3;
+
+/// Aerodynamic and thrust forces and moments, the generalized forces, then the loads of the
+/// registered components that apply any.
+pub(super) fn loads(st: &Structure, components: &[Installed]) -> Signals {
+    let mut loads = Signals::default();
+    for src in ["aero", "thrust"] {
+        for (n, u) in [
+            ("fx", "N"),
+            ("fy", "N"),
+            ("fz", "N"),
+            ("mx", "N m"),
+            ("my", "N m"),
+            ("mz", "N m"),
+        ] {
+            loads.push(format!("{src}.{n}"), u);
+        }
+    }
+    for m in &st.modes {
+        loads.push(format!("Q.{}", m.name), "N");
+    }
+    for c in components.iter().filter(|c| c.load_source.is_some()) {
+        for (n, u) in [
+            ("fx", "N"),
+            ("fy", "N"),
+            ("fz", "N"),
+            ("mx", "N m"),
+            ("my", "N m"),
+            ("mz", "N m"),
+        ] {
+            loads.push(format!("{}.{n}", c.component.name()), u);
+        }
+    }
+    loads
+}
+
+pub(super) fn build(
+    cx: &mut Ctx,
+    s: &AircraftSpec,
+    st: &Structure,
+    lay: &Layouts,
+) -> InitialCondition {
+    let ic = &s.initial;
+    let inputs = &lay.inputs;
+    cx.positive("initial.airspeed_m_s", ic.airspeed_m_s);
+    if !(-5000.0..=86_000.0).contains(&ic.altitude_m) {
+        cx.err(
+            "initial.altitude_m",
+            format!(
+                "expected an altitude within the atmosphere model (-5000 to 86000 m), found {}",
+                ic.altitude_m
+            ),
+        );
+    }
+    let mut init_inputs = vec![0.0; inputs.len()];
+    for (name, v) in &ic.controls {
+        match inputs.index(name) {
+            Some(ix) => init_inputs[ix] = *v,
+            None => cx.err(
+                format!("initial.controls.{name}"),
+                format!(
+                    "unknown input `{name}`; inputs are: {}",
+                    inputs.names().join(", ")
+                ),
+            ),
+        }
+    }
+    let modes = &st.modes;
+    let truncated = &st.truncated;
+    let mut init_eta = vec![0.0; modes.len()];
+    for (name, v) in &ic.eta {
+        match modes.iter().position(|m| &m.name == name) {
+            Some(k) if matches!(modes[k].role, ModeRole::Dynamic { .. }) => init_eta[k] = *v,
+            // A zero is harmless (files may list every mode); a non-zero value would be lost.
+            Some(_) if *v == 0.0 => {}
+            None if *v == 0.0 && truncated.contains(name) => {}
+            Some(_) => cx.err(
+                format!("initial.eta.{name}"),
+                format!(
+                    "mode `{name}` is residualized; its displacement is not a state (expected 0)"
+                ),
+            ),
+            None if truncated.contains(name) => cx.err(
+                format!("initial.eta.{name}"),
+                format!("mode `{name}` is truncated (expected 0)"),
+            ),
+            None => cx.err(
+                format!("initial.eta.{name}"),
+                format!("unknown mode `{name}`"),
+            ),
+        }
+    }
+    InitialCondition {
+        pos_n: Vector3::new(ic.north_m, ic.east_m, -ic.altitude_m),
+        airspeed: ic.airspeed_m_s,
+        alpha: ic.alpha_deg * DEG,
+        beta: ic.beta_deg * DEG,
+        euler: [ic.phi_deg * DEG, ic.theta_deg * DEG, ic.psi_deg * DEG],
+        omega_b: Vector3::from(ic.rates_deg_s) * DEG,
+        inputs: init_inputs,
+        eta: init_eta,
+    }
+}

@@ -1,0 +1,168 @@
+//! Spec -> Model: unit conversion, frame transformation and every semantic check, one module
+//! per section of the file, run in file order so that all problems are reported together.
+
+mod aero;
+mod components;
+mod convert;
+mod effectors;
+mod gaf;
+mod initial;
+mod laws;
+mod mass;
+mod sensors;
+mod structure;
+
+use super::*;
+use crate::components::Registry;
+use crate::error::{ConfigErrors, Diagnostic, Error};
+use crate::spec::AircraftSpec;
+use crate::spec::load::Located;
+use std::collections::BTreeMap;
+
+/// Collects diagnostics with positions.
+pub(crate) struct Ctx<'a> {
+    src: &'a Located<AircraftSpec>,
+    diags: Vec<Diagnostic>,
+}
+
+impl Ctx<'_> {
+    fn err(&mut self, path: impl Into<String>, msg: impl Into<String>) {
+        let d = self.src.diag(path, msg);
+        self.diags.push(d);
+    }
+    fn positive(&mut self, path: &str, v: f64) {
+        if !(v > 0.0) {
+            self.err(path, format!("expected a positive value, found {v}"));
+        }
+    }
+}
+
+/// Signals with their roles, as the sections add them.
+#[derive(Default)]
+struct Layouts {
+    states: Signals,
+    state_roles: Vec<StateRole>,
+    blocks: StateBlocks,
+    inputs: Signals,
+    input_roles: Vec<InputRole>,
+    input_limits: Vec<(f64, f64)>,
+    outputs: Signals,
+    output_roles: Vec<OutputRole>,
+    output_blocks: OutputBlocks,
+}
+
+impl Layouts {
+    fn state(&mut self, name: impl Into<String>, unit: &str, role: StateRole) -> usize {
+        self.state_roles.push(role);
+        self.states.push(name, unit)
+    }
+    fn input(&mut self, name: impl Into<String>, unit: &str, role: InputRole, lim: (f64, f64)) {
+        self.input_roles.push(role);
+        self.input_limits.push(lim);
+        self.inputs.push(name, unit);
+    }
+    fn output(&mut self, name: impl Into<String>, unit: &str, role: OutputRole) -> usize {
+        self.output_roles.push(role);
+        self.outputs.push(name, unit)
+    }
+}
+
+/// Validate `src` into a model with the built-in components. All problems are returned
+/// together.
+pub fn build(src: &Located<AircraftSpec>) -> Result<Model, Error> {
+    build_with(src, &Registry::builtin())
+}
+
+/// [`build`] with the component factories of `registry` for the `[components]` section.
+pub fn build_with(src: &Located<AircraftSpec>, registry: &Registry) -> Result<Model, Error> {
+    let mut cx = Ctx {
+        src,
+        diags: Vec::new(),
+    };
+    let model = build_inner(&mut cx, &src.spec, registry);
+    if cx.diags.is_empty()
+        && let Some(m) = model
+    {
+        return Ok(m);
+    }
+    let mut diags = cx.diags;
+    diags.sort_by_key(|d| (d.line, d.column));
+    Err(Error::Config(ConfigErrors {
+        file: src.file.clone(),
+        diagnostics: diags,
+    }))
+}
+
+/// Names of one section must be unique and non-empty; `taken` is shared between sections
+/// whose names share a namespace.
+fn unique<'a>(
+    cx: &mut Ctx,
+    section: &str,
+    names: impl Iterator<Item = &'a str>,
+    taken: &mut BTreeMap<String, String>,
+) {
+    for (i, n) in names.enumerate() {
+        let path = format!("{section}[{i}].name");
+        if n.is_empty() {
+            cx.err(path, "expected a non-empty name");
+        } else if let Some(prev) = taken.get(n) {
+            cx.err(path, format!("name `{n}` is already used by {prev}"));
+        } else {
+            taken.insert(n.to_string(), format!("{section}[{i}]"));
+        }
+    }
+}
+
+fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Model> {
+    let body = mass::build(cx, s);
+    // Names share one namespace per kind of input so that commands are unambiguous.
+    let mut taken: BTreeMap<String, String> = BTreeMap::new();
+    structure::check_names(cx, s, &mut taken);
+    let mut lay = Layouts::default();
+    let st = structure::build(cx, s, body.frame_map, &mut lay);
+    effectors::inputs(s, &taken, &mut lay);
+    let actuators = effectors::surfaces(cx, s, &st, &mut lay);
+    let propulsion = effectors::engines(cx, s, &st, &mut lay);
+    let rigid = aero::build(cx, s, &body);
+    let gaf = s
+        .gaf
+        .as_ref()
+        .and_then(|g| gaf::build(cx, g, &st, &s.surfaces, &mut lay));
+    lay.blocks.lags = match &gaf {
+        Some(g) => g.lag_start..g.lag_start + g.n_lag_states,
+        None => lay.states.len()..lay.states.len(),
+    };
+    let sensors = sensors::build(cx, s, &st, &actuators, &propulsion, &mut lay);
+    let control_laws = laws::build(cx, s, &actuators, &propulsion, &sensors, &mut lay);
+    let components = components::build(cx, s, registry, &st, &mut lay);
+    let loads = initial::loads(&st, &components);
+    let initial = initial::build(cx, s, &st, &lay);
+    let aero = BuildUpGaf::new(rigid, gaf, &st);
+    Some(Model {
+        name: s.metadata.name.clone(),
+        mass: s.mass.mass_kg,
+        inertia: body.inertia,
+        inertia_inv: body.inertia_inv,
+        reference: body.reference,
+        structure: st,
+        actuators,
+        propulsion,
+        sensors,
+        aero: Arc::new(aero),
+        control_laws,
+        components,
+        initial,
+        states: lay.states,
+        inputs: lay.inputs,
+        outputs: lay.outputs,
+        loads,
+        input_limits: lay.input_limits,
+        layout: Layout {
+            blocks: lay.blocks,
+            states: lay.state_roles,
+            inputs: lay.input_roles,
+            output_blocks: lay.output_blocks,
+            outputs: lay.output_roles,
+        },
+    })
+}

@@ -6,7 +6,7 @@
 //! numerically singular matrix is reported as an error instead of returning
 //! infinities.
 
-use crate::aero_error::UnsteadyAeroError;
+use crate::error::AeroError;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef, c64};
 
@@ -19,13 +19,10 @@ const SINGULAR_RATIO: f64 = 1e-14;
 /// Complex matrix from its real and imaginary parts (same shape).
 ///
 /// # Errors
-/// [`UnsteadyAeroError::SizeMismatch`] if the shapes differ.
-pub fn cmat_from_parts(
-    re: MatRef<'_, f64>,
-    im: MatRef<'_, f64>,
-) -> Result<CMat, UnsteadyAeroError> {
+/// [`AeroError::SizeMismatch`] if the shapes differ.
+pub fn cmat_from_parts(re: MatRef<'_, f64>, im: MatRef<'_, f64>) -> Result<CMat, AeroError> {
     if re.nrows() != im.nrows() || re.ncols() != im.ncols() {
-        return Err(UnsteadyAeroError::SizeMismatch {
+        return Err(AeroError::SizeMismatch {
             what: "imaginary part",
             index: 0,
             expected: (re.nrows(), re.ncols()),
@@ -68,10 +65,10 @@ pub(crate) fn solve_real(
     a: MatRef<'_, f64>,
     rhs: MatRef<'_, f64>,
     what: &'static str,
-) -> Result<Mat<f64>, UnsteadyAeroError> {
+) -> Result<Mat<f64>, AeroError> {
     let n = a.nrows();
     if a.ncols() != n || rhs.nrows() != n {
-        return Err(UnsteadyAeroError::SizeMismatch {
+        return Err(AeroError::SizeMismatch {
             what,
             index: 0,
             expected: (n, n),
@@ -82,7 +79,7 @@ pub(crate) fn solve_real(
         return Ok(Mat::zeros(0, rhs.ncols()));
     }
     if !all_finite(a) {
-        return Err(UnsteadyAeroError::NonFinite { what, index: 0 });
+        return Err(AeroError::NonFinite { what, index: 0 });
     }
     let lu = a.full_piv_lu();
     let u = lu.U();
@@ -94,11 +91,11 @@ pub(crate) fn solve_real(
         dmin = dmin.min(d);
     }
     if dmax == 0.0 || dmin <= SINGULAR_RATIO * dmax {
-        return Err(UnsteadyAeroError::Singular { what });
+        return Err(AeroError::Singular { what });
     }
     let x = lu.solve(rhs);
     if !all_finite(x.as_ref()) {
-        return Err(UnsteadyAeroError::Singular { what });
+        return Err(AeroError::Singular { what });
     }
     Ok(x)
 }
@@ -108,10 +105,10 @@ pub(crate) fn solve_complex(
     a: MatRef<'_, c64>,
     rhs: MatRef<'_, c64>,
     what: &'static str,
-) -> Result<CMat, UnsteadyAeroError> {
+) -> Result<CMat, AeroError> {
     let n = a.nrows();
     if a.ncols() != n || rhs.nrows() != n {
-        return Err(UnsteadyAeroError::SizeMismatch {
+        return Err(AeroError::SizeMismatch {
             what,
             index: 0,
             expected: (n, n),
@@ -122,7 +119,7 @@ pub(crate) fn solve_complex(
         return Ok(Mat::zeros(0, rhs.ncols()));
     }
     if !all_finite_c(a) {
-        return Err(UnsteadyAeroError::NonFinite { what, index: 0 });
+        return Err(AeroError::NonFinite { what, index: 0 });
     }
     let lu = a.full_piv_lu();
     let u = lu.U();
@@ -134,11 +131,11 @@ pub(crate) fn solve_complex(
         dmin = dmin.min(d);
     }
     if dmax == 0.0 || dmin <= SINGULAR_RATIO * dmax {
-        return Err(UnsteadyAeroError::Singular { what });
+        return Err(AeroError::Singular { what });
     }
     let x = lu.solve(rhs);
     if !all_finite_c(x.as_ref()) {
-        return Err(UnsteadyAeroError::Singular { what });
+        return Err(AeroError::Singular { what });
     }
     Ok(x)
 }

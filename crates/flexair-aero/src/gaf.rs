@@ -39,7 +39,7 @@ fn flatten(name: &str, m: &[Vec<f64>], rows: usize, cols: usize) -> Result<Vec<f
     }
     let out: Vec<f64> = m.iter().flatten().copied().collect();
     if let Some(index) = out.iter().position(|v| !v.is_finite()) {
-        return Err(AeroError::NonFinite { index });
+        return Err(AeroError::NonFiniteValue { index });
     }
     Ok(out)
 }
@@ -105,56 +105,9 @@ impl QuasiSteadyGaf {
         self.a[k.min(2)].as_row_major()
     }
 
-    /// out += alpha A_k x, k in 0..3 (one term of [`Self::apply_into`]).
+    /// out += alpha A_k x, k in 0..3 (one term of Q, module docs).
     #[inline]
     pub fn term_into(&self, k: usize, x: &[f64], alpha: f64, out: &mut [f64]) {
         self.a[k.min(2)].gemv(x, alpha, true, &mut out[..self.rows]);
-    }
-
-    /// out = qbar (A0 xi + (b/V) A1 xi_dot + (b/V)^2 A2 xi_ddot).
-    #[inline]
-    pub fn apply(
-        &self,
-        qbar: f64,
-        airspeed: f64,
-        xi: &[f64],
-        xi_dot: &[f64],
-        xi_ddot: &[f64],
-        out: &mut [f64],
-    ) {
-        self.apply_into(qbar, false, airspeed, xi, xi_dot, xi_ddot, out);
-    }
-
-    /// out = scale (A0 xi + (b/V) A1 xi_dot + (b/V)^2 A2 xi_ddot) (`accumulate` false), or
-    /// out += the same; `scale` is qbar times any interpolation weight.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    pub fn apply_into(
-        &self,
-        scale: f64,
-        accumulate: bool,
-        airspeed: f64,
-        xi: &[f64],
-        xi_dot: &[f64],
-        xi_ddot: &[f64],
-        out: &mut [f64],
-    ) {
-        let bv = if airspeed > 0.0 {
-            self.semichord / airspeed
-        } else {
-            0.0
-        };
-        let bv2 = bv * bv;
-        // Zero parts (common: no A2, or quasi-steady without A1 on some inputs) are skipped.
-        let use_a1 = bv != 0.0 && xi_dot.iter().any(|v| *v != 0.0);
-        let use_a2 = bv2 != 0.0 && xi_ddot.iter().any(|v| *v != 0.0);
-        let out = &mut out[..self.rows];
-        self.a[0].gemv(xi, scale, accumulate, out);
-        if use_a1 {
-            self.a[1].gemv(xi_dot, scale * bv, true, out);
-        }
-        if use_a2 {
-            self.a[2].gemv(xi_ddot, scale * bv2, true, out);
-        }
     }
 }

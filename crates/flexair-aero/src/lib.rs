@@ -4,19 +4,26 @@
 //! - [`buildup`]: the rigid coefficient build-up (sums of constants or tables times factors);
 //! - [`gaf`]: quasi-steady generalized aerodynamic force matrices `Q = qbar (A0 xi + (b/V) A1 xi'
 //!   + (b/V)^2 A2 xi'')`;
-//! - [`kernel`]: run-time dispatched SIMD matrix-vector products for the right-hand side.
+//! - [`kernel`]: run-time dispatched SIMD matrix-vector products for the right-hand side;
+//! - [`complex`]: small complex-matrix helpers of the unsteady-aerodynamics modules;
+//! - [`theodorsen`]: Theodorsen's function and its Bessel functions;
+//! - [`rfa`], [`minstate`]: Roger and minimum-state rational function approximations fitted to
+//!   tabulated `Q(ik)`, with their lag-state realisations;
+//! - [`pk_method`]: the p-k method (flutter in the frequency domain) and eigenvalues of the
+//!   time-domain lag-state model;
+//! - [`typical_section`]: the pitch-plunge typical-section reference case;
+//! - [`error`]: the crate's one error enum, [`AeroError`].
 //!
 //! Variables are referred to by index into a caller-owned slice, so the caller (flexair-core)
 //! decides what `alpha` or `elevator` means.
 
-pub mod aero_error;
 pub mod buildup;
 pub mod complex;
 pub mod error;
 pub mod gaf;
 pub mod kernel;
 pub mod minstate;
-pub mod pk;
+pub mod pk_method;
 pub mod rfa;
 pub mod table;
 pub mod theodorsen;

@@ -54,8 +54,8 @@
 //! the lag term of the model. As a [`LagStateSpace`]: `A = (V/b) R`, `B = E`,
 //! `C = D`, `D_ss = 0`.
 
-use crate::aero_error::UnsteadyAeroError;
 use crate::complex::{CMat, all_finite};
+use crate::error::AeroError;
 use crate::rfa::{
     FitReport, LagRoots, LagStateSpace, RationalAero, TabulatedGaf, check_speed_and_length,
     fit_report, lstsq, validate_lag_roots, validate_weights,
@@ -77,10 +77,10 @@ impl MinStateModel {
     /// Builds a model; `r` is the diagonal of `R` (negative, distinct).
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::NonPositiveLagRoot`] / [`UnsteadyAeroError::DuplicateLagRoot`]
+    /// [`AeroError::NonPositiveLagRoot`] / [`AeroError::DuplicateLagRoot`]
     /// for a non-negative or repeated `r_l` (reported as the root `beta_l = -r_l`),
-    /// [`UnsteadyAeroError::SizeMismatch`], [`UnsteadyAeroError::EmptyData`],
-    /// [`UnsteadyAeroError::NonFinite`].
+    /// [`AeroError::SizeMismatch`], [`AeroError::EmptyData`],
+    /// [`AeroError::NonFinite`].
     pub fn new(
         a0: Mat<f64>,
         a1: Mat<f64>,
@@ -88,12 +88,12 @@ impl MinStateModel {
         d: Mat<f64>,
         r: Vec<f64>,
         e: Mat<f64>,
-    ) -> Result<Self, UnsteadyAeroError> {
+    ) -> Result<Self, AeroError> {
         let betas: Vec<f64> = r.iter().map(|v| -v).collect();
         validate_lag_roots(&betas)?;
         let (no, ni) = (a0.nrows(), a0.ncols());
         if no == 0 || ni == 0 {
-            return Err(UnsteadyAeroError::EmptyData {
+            return Err(AeroError::EmptyData {
                 what: "minimum-state A0",
             });
         }
@@ -107,7 +107,7 @@ impl MinStateModel {
         ];
         for (what, m, shape) in checks {
             if (m.nrows(), m.ncols()) != shape {
-                return Err(UnsteadyAeroError::SizeMismatch {
+                return Err(AeroError::SizeMismatch {
                     what,
                     index: 0,
                     expected: shape,
@@ -115,7 +115,7 @@ impl MinStateModel {
                 });
             }
             if !all_finite(m.as_ref()) {
-                return Err(UnsteadyAeroError::NonFinite { what, index: 0 });
+                return Err(AeroError::NonFinite { what, index: 0 });
             }
         }
         Ok(Self {
@@ -187,8 +187,8 @@ impl MinStateModel {
     /// Lag dynamics `x' = (V/b) R x + E xi'`, output `D x`.
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::InvalidParameter`] unless `v`, `b` are finite and positive.
-    pub fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, UnsteadyAeroError> {
+    /// [`AeroError::InvalidParameter`] unless `v`, `b` are finite and positive.
+    pub fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, AeroError> {
         check_speed_and_length(v, b)?;
         let nl = self.n_lag();
         Ok(LagStateSpace {
@@ -223,7 +223,7 @@ impl RationalAero for MinStateModel {
     fn eval_s(&self, s_bar: c64) -> CMat {
         MinStateModel::eval_s(self, s_bar)
     }
-    fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, UnsteadyAeroError> {
+    fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, AeroError> {
         MinStateModel::lag_state_space(self, v, b)
     }
 }
@@ -290,7 +290,7 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     /// D-step: fixed E; returns (A0, A1, A2, D).
-    fn d_step(&self, e: &Mat<f64>) -> Result<[Mat<f64>; 4], UnsteadyAeroError> {
+    fn d_step(&self, e: &Mat<f64>) -> Result<[Mat<f64>; 4], AeroError> {
         let data = self.data;
         let (no, ni, nl, nk) = (data.n_out(), data.n_in(), self.betas.len(), data.len());
         let nc = 3 * ni + nl;
@@ -353,7 +353,7 @@ impl Ctx<'_> {
     }
 
     /// E-step: fixed D; returns (A0, A1, A2, E).
-    fn e_step(&self, dm: &Mat<f64>) -> Result<[Mat<f64>; 4], UnsteadyAeroError> {
+    fn e_step(&self, dm: &Mat<f64>) -> Result<[Mat<f64>; 4], AeroError> {
         let data = self.data;
         let (no, ni, nl, nk) = (data.n_out(), data.n_in(), self.betas.len(), data.len());
         let nc = 3 * no + nl;
@@ -435,28 +435,28 @@ impl Ctx<'_> {
 ///
 /// # Errors
 /// Table errors, lag-root errors, weight errors
-/// ([`UnsteadyAeroError::InvalidWeight`], [`UnsteadyAeroError::LengthMismatch`],
-/// [`UnsteadyAeroError::SizeMismatch`]), [`UnsteadyAeroError::InvalidParameter`]
-/// (tolerance, no lag roots), [`UnsteadyAeroError::Underdetermined`],
-/// [`UnsteadyAeroError::Singular`] (rank-deficient steps).
+/// ([`AeroError::InvalidWeight`], [`AeroError::LengthMismatch`],
+/// [`AeroError::SizeMismatch`]), [`AeroError::InvalidParameter`]
+/// (tolerance, no lag roots), [`AeroError::Underdetermined`],
+/// [`AeroError::Singular`] (rank-deficient steps).
 pub fn fit_minimum_state(
     data: &TabulatedGaf,
     options: &MinStateFitOptions,
-) -> Result<MinStateFit, UnsteadyAeroError> {
+) -> Result<MinStateFit, AeroError> {
     data.validate()?;
     let nk = data.len();
     let (no, ni) = (data.n_out(), data.n_in());
     let betas = options.lag_roots.resolve(data.k[nk - 1])?;
     let nl = betas.len();
     if nl == 0 {
-        return Err(UnsteadyAeroError::InvalidParameter {
+        return Err(AeroError::InvalidParameter {
             name: "number of lag roots",
             value: 0.0,
             reason: "a minimum-state model needs at least one lag root (use a Roger fit without lags for a quasi-steady model)",
         });
     }
     if !(options.tol.is_finite() && options.tol >= 0.0) {
-        return Err(UnsteadyAeroError::InvalidParameter {
+        return Err(AeroError::InvalidParameter {
             name: "tol",
             value: options.tol,
             reason: "must be finite and non-negative",
@@ -473,7 +473,7 @@ pub fn fit_minimum_state(
     let w: Vec<Mat<f64>> = match &options.entry_weights {
         Some(ew) => {
             if ew.len() != nk {
-                return Err(UnsteadyAeroError::LengthMismatch {
+                return Err(AeroError::LengthMismatch {
                     what: "entry weights (one matrix per reduced frequency)",
                     expected: nk,
                     found: ew.len(),
@@ -482,7 +482,7 @@ pub fn fit_minimum_state(
             let mut out = Vec::with_capacity(nk);
             for (m, wm) in ew.iter().enumerate() {
                 if (wm.nrows(), wm.ncols()) != (no, ni) {
-                    return Err(UnsteadyAeroError::SizeMismatch {
+                    return Err(AeroError::SizeMismatch {
                         what: "entry weights",
                         index: m,
                         expected: (no, ni),
@@ -493,7 +493,7 @@ pub fn fit_minimum_state(
                     for i in 0..no {
                         let v = wm[(i, j)];
                         if !(v.is_finite() && v >= 0.0) {
-                            return Err(UnsteadyAeroError::InvalidWeight {
+                            return Err(AeroError::InvalidWeight {
                                 what: "entry weights",
                                 index: m,
                                 value: v,
@@ -530,7 +530,7 @@ pub fn fit_minimum_state(
         (3 * no + nl, eq_per_entry * no),
     ] {
         if equations < unknowns {
-            return Err(UnsteadyAeroError::Underdetermined {
+            return Err(AeroError::Underdetermined {
                 unknowns,
                 equations,
             });
@@ -539,7 +539,7 @@ pub fn fit_minimum_state(
     let mut e = match &options.initial_e {
         Some(e0) => {
             if (e0.nrows(), e0.ncols()) != (nl, ni) {
-                return Err(UnsteadyAeroError::SizeMismatch {
+                return Err(AeroError::SizeMismatch {
                     what: "initial E",
                     index: 0,
                     expected: (nl, ni),
@@ -547,7 +547,7 @@ pub fn fit_minimum_state(
                 });
             }
             if !all_finite(e0.as_ref()) {
-                return Err(UnsteadyAeroError::NonFinite {
+                return Err(AeroError::NonFinite {
                     what: "initial E",
                     index: 0,
                 });
@@ -627,7 +627,7 @@ pub fn fit_minimum_state(
         j_prev = j_obj;
     }
     // `max_iterations.max(1)` guarantees at least one pass.
-    let model = model.ok_or(UnsteadyAeroError::NoConvergence {
+    let model = model.ok_or(AeroError::NoConvergence {
         what: "minimum-state fit",
         iterations,
     })?;

@@ -69,8 +69,8 @@
 //! `C = [A3, A4, ..]`, `D = 0`. The aerodynamic generalized force is then
 //! `F = q_dyn (A0 xi + (b/V) A1 xi' + (b/V)^2 A2 xi'' + y)`.
 
-use crate::aero_error::UnsteadyAeroError;
 use crate::complex::{CMat, all_finite, all_finite_c, solve_complex};
+use crate::error::AeroError;
 use faer::linalg::solvers::SolveLstsq;
 use faer::{Mat, MatRef, c64};
 
@@ -93,7 +93,7 @@ impl TabulatedGaf {
     ///
     /// # Errors
     /// See [`TabulatedGaf::validate`].
-    pub fn new(k: Vec<f64>, q: Vec<CMat>) -> Result<Self, UnsteadyAeroError> {
+    pub fn new(k: Vec<f64>, q: Vec<CMat>) -> Result<Self, AeroError> {
         let t = Self { k, q };
         t.validate()?;
         Ok(t)
@@ -103,7 +103,7 @@ impl TabulatedGaf {
     ///
     /// # Errors
     /// See [`TabulatedGaf::validate`].
-    pub fn from_fn(k: Vec<f64>, mut f: impl FnMut(f64) -> CMat) -> Result<Self, UnsteadyAeroError> {
+    pub fn from_fn(k: Vec<f64>, mut f: impl FnMut(f64) -> CMat) -> Result<Self, AeroError> {
         let q = k.iter().map(|&kk| f(kk)).collect();
         Self::new(k, q)
     }
@@ -111,15 +111,11 @@ impl TabulatedGaf {
     /// Builds a table from real and imaginary parts.
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::LengthMismatch`] / [`UnsteadyAeroError::SizeMismatch`]
+    /// [`AeroError::LengthMismatch`] / [`AeroError::SizeMismatch`]
     /// if the parts disagree, then see [`TabulatedGaf::validate`].
-    pub fn from_parts(
-        k: Vec<f64>,
-        re: &[Mat<f64>],
-        im: &[Mat<f64>],
-    ) -> Result<Self, UnsteadyAeroError> {
+    pub fn from_parts(k: Vec<f64>, re: &[Mat<f64>], im: &[Mat<f64>]) -> Result<Self, AeroError> {
         if re.len() != im.len() {
-            return Err(UnsteadyAeroError::LengthMismatch {
+            return Err(AeroError::LengthMismatch {
                 what: "imaginary parts",
                 expected: re.len(),
                 found: im.len(),
@@ -128,7 +124,7 @@ impl TabulatedGaf {
         let mut q = Vec::with_capacity(re.len());
         for (idx, (r, i)) in re.iter().zip(im.iter()).enumerate() {
             if r.nrows() != i.nrows() || r.ncols() != i.ncols() {
-                return Err(UnsteadyAeroError::SizeMismatch {
+                return Err(AeroError::SizeMismatch {
                     what: "imaginary part",
                     index: idx,
                     expected: (r.nrows(), r.ncols()),
@@ -165,14 +161,14 @@ impl TabulatedGaf {
     /// Checks the table.
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::EmptyData`], [`UnsteadyAeroError::NonFinite`],
-    /// [`UnsteadyAeroError::NegativeFrequency`],
-    /// [`UnsteadyAeroError::FrequenciesNotIncreasing`],
-    /// [`UnsteadyAeroError::LengthMismatch`], [`UnsteadyAeroError::SizeMismatch`].
-    pub fn validate(&self) -> Result<(), UnsteadyAeroError> {
+    /// [`AeroError::EmptyData`], [`AeroError::NonFinite`],
+    /// [`AeroError::NegativeFrequency`],
+    /// [`AeroError::FrequenciesNotIncreasing`],
+    /// [`AeroError::LengthMismatch`], [`AeroError::SizeMismatch`].
+    pub fn validate(&self) -> Result<(), AeroError> {
         validate_frequencies(&self.k)?;
         if self.q.len() != self.k.len() {
-            return Err(UnsteadyAeroError::LengthMismatch {
+            return Err(AeroError::LengthMismatch {
                 what: "GAF matrices (one per reduced frequency)",
                 expected: self.k.len(),
                 found: self.q.len(),
@@ -180,11 +176,11 @@ impl TabulatedGaf {
         }
         let (r, c) = (self.q[0].nrows(), self.q[0].ncols());
         if r == 0 || c == 0 {
-            return Err(UnsteadyAeroError::EmptyData { what: "GAF matrix" });
+            return Err(AeroError::EmptyData { what: "GAF matrix" });
         }
         for (idx, m) in self.q.iter().enumerate() {
             if m.nrows() != r || m.ncols() != c {
-                return Err(UnsteadyAeroError::SizeMismatch {
+                return Err(AeroError::SizeMismatch {
                     what: "GAF matrix",
                     index: idx,
                     expected: (r, c),
@@ -192,7 +188,7 @@ impl TabulatedGaf {
                 });
             }
             if !all_finite_c(m.as_ref()) {
-                return Err(UnsteadyAeroError::NonFinite {
+                return Err(AeroError::NonFinite {
                     what: "GAF matrices",
                     index: idx,
                 });
@@ -203,27 +199,27 @@ impl TabulatedGaf {
 }
 
 /// Checks that `k` is non-empty, finite, non-negative and strictly increasing.
-pub(crate) fn validate_frequencies(k: &[f64]) -> Result<(), UnsteadyAeroError> {
+pub(crate) fn validate_frequencies(k: &[f64]) -> Result<(), AeroError> {
     if k.is_empty() {
-        return Err(UnsteadyAeroError::EmptyData {
+        return Err(AeroError::EmptyData {
             what: "reduced frequencies",
         });
     }
     for (idx, &v) in k.iter().enumerate() {
         if !v.is_finite() {
-            return Err(UnsteadyAeroError::NonFinite {
+            return Err(AeroError::NonFinite {
                 what: "reduced frequencies",
                 index: idx,
             });
         }
         if v < 0.0 {
-            return Err(UnsteadyAeroError::NegativeFrequency {
+            return Err(AeroError::NegativeFrequency {
                 index: idx,
                 value: v,
             });
         }
         if idx > 0 && v <= k[idx - 1] {
-            return Err(UnsteadyAeroError::FrequenciesNotIncreasing {
+            return Err(AeroError::FrequenciesNotIncreasing {
                 index: idx,
                 previous: k[idx - 1],
                 value: v,
@@ -235,10 +231,10 @@ pub(crate) fn validate_frequencies(k: &[f64]) -> Result<(), UnsteadyAeroError> {
 
 /// Checks lag roots: finite, strictly positive, pairwise distinct
 /// (relative difference above 1e-12).
-pub fn validate_lag_roots(roots: &[f64]) -> Result<(), UnsteadyAeroError> {
+pub fn validate_lag_roots(roots: &[f64]) -> Result<(), AeroError> {
     for (idx, &b) in roots.iter().enumerate() {
         if !(b.is_finite() && b > 0.0) {
-            return Err(UnsteadyAeroError::NonPositiveLagRoot {
+            return Err(AeroError::NonPositiveLagRoot {
                 index: idx,
                 value: b,
             });
@@ -247,7 +243,7 @@ pub fn validate_lag_roots(roots: &[f64]) -> Result<(), UnsteadyAeroError> {
     for i in 0..roots.len() {
         for j in (i + 1)..roots.len() {
             if (roots[i] - roots[j]).abs() <= 1e-12 * roots[i].max(roots[j]) {
-                return Err(UnsteadyAeroError::DuplicateLagRoot {
+                return Err(AeroError::DuplicateLagRoot {
                     first: i,
                     second: j,
                     value: roots[i],
@@ -273,10 +269,10 @@ pub enum LagRoots {
 /// Automatic lag roots `beta_l = 1.7 k_max (l / (n + 1))^2`, `l = 1..n`.
 ///
 /// # Errors
-/// [`UnsteadyAeroError::InvalidParameter`] if `k_max` is not finite and positive.
-pub fn auto_lag_roots(k_max: f64, n: usize) -> Result<Vec<f64>, UnsteadyAeroError> {
+/// [`AeroError::InvalidParameter`] if `k_max` is not finite and positive.
+pub fn auto_lag_roots(k_max: f64, n: usize) -> Result<Vec<f64>, AeroError> {
     if !(k_max.is_finite() && k_max > 0.0) {
-        return Err(UnsteadyAeroError::InvalidParameter {
+        return Err(AeroError::InvalidParameter {
             name: "k_max",
             value: k_max,
             reason: "automatic lag roots need a positive largest tabulated reduced frequency",
@@ -293,7 +289,7 @@ impl LagRoots {
     ///
     /// # Errors
     /// See [`validate_lag_roots`] and [`auto_lag_roots`].
-    pub fn resolve(&self, k_max: f64) -> Result<Vec<f64>, UnsteadyAeroError> {
+    pub fn resolve(&self, k_max: f64) -> Result<Vec<f64>, AeroError> {
         let r = match self {
             LagRoots::Given(v) => v.clone(),
             LagRoots::Auto { count } => auto_lag_roots(k_max, *count)?,
@@ -385,13 +381,9 @@ pub(crate) fn fit_report(data: &TabulatedGaf, mut eval: impl FnMut(f64) -> CMat)
 }
 
 /// Checks per-frequency weights.
-pub(crate) fn validate_weights(
-    w: &[f64],
-    n: usize,
-    what: &'static str,
-) -> Result<(), UnsteadyAeroError> {
+pub(crate) fn validate_weights(w: &[f64], n: usize, what: &'static str) -> Result<(), AeroError> {
     if w.len() != n {
-        return Err(UnsteadyAeroError::LengthMismatch {
+        return Err(AeroError::LengthMismatch {
             what,
             expected: n,
             found: w.len(),
@@ -399,7 +391,7 @@ pub(crate) fn validate_weights(
     }
     for (idx, &v) in w.iter().enumerate() {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(UnsteadyAeroError::InvalidWeight {
+            return Err(AeroError::InvalidWeight {
                 what,
                 index: idx,
                 value: v,
@@ -410,22 +402,19 @@ pub(crate) fn validate_weights(
 }
 
 /// Least-squares solve of `g x = rhs` (column-pivoted QR), with rank check.
-pub(crate) fn lstsq(
-    g: MatRef<'_, f64>,
-    rhs: MatRef<'_, f64>,
-) -> Result<Mat<f64>, UnsteadyAeroError> {
+pub(crate) fn lstsq(g: MatRef<'_, f64>, rhs: MatRef<'_, f64>) -> Result<Mat<f64>, AeroError> {
     let (m, n) = (g.nrows(), g.ncols());
     if n == 0 {
         return Ok(Mat::zeros(0, rhs.ncols()));
     }
     if m < n {
-        return Err(UnsteadyAeroError::Underdetermined {
+        return Err(AeroError::Underdetermined {
             unknowns: n,
             equations: m,
         });
     }
     if !all_finite(g) || !all_finite(rhs) {
-        return Err(UnsteadyAeroError::NonFinite {
+        return Err(AeroError::NonFinite {
             what: "least-squares system",
             index: 0,
         });
@@ -435,13 +424,13 @@ pub(crate) fn lstsq(
     let d0 = r[(0, 0)].abs();
     let dn = r[(n - 1, n - 1)].abs();
     if d0 == 0.0 || dn <= 1e-13 * d0 {
-        return Err(UnsteadyAeroError::Singular {
+        return Err(AeroError::Singular {
             what: "least-squares design matrix (rank deficient: check lag roots, weights and frequencies)",
         });
     }
     let x = qr.solve_lstsq(rhs);
     if !all_finite(x.as_ref()) {
-        return Err(UnsteadyAeroError::Singular {
+        return Err(AeroError::Singular {
             what: "least-squares design matrix",
         });
     }
@@ -460,7 +449,7 @@ struct Elimination {
 }
 
 /// Gauss-Jordan elimination with complete pivoting on the small constraint system.
-fn eliminate(c: &Mat<f64>, e: &Mat<f64>) -> Result<Elimination, UnsteadyAeroError> {
+fn eliminate(c: &Mat<f64>, e: &Mat<f64>) -> Result<Elimination, AeroError> {
     let (p, n) = (c.nrows(), c.ncols());
     let nr = e.ncols();
     let mut a = c.clone();
@@ -481,7 +470,7 @@ fn eliminate(c: &Mat<f64>, e: &Mat<f64>) -> Result<Elimination, UnsteadyAeroErro
             }
         }
         if best.0 <= 1e-13 * scale.max(f64::MIN_POSITIVE) {
-            return Err(UnsteadyAeroError::Singular {
+            return Err(AeroError::Singular {
                 what: "equality constraints (redundant exact-at-zero / exact-match conditions)",
             });
         }
@@ -540,7 +529,7 @@ pub(crate) fn constrained_lstsq(
     d: &Mat<f64>,
     c: &Mat<f64>,
     e: &Mat<f64>,
-) -> Result<Mat<f64>, UnsteadyAeroError> {
+) -> Result<Mat<f64>, AeroError> {
     let n = g.ncols();
     let nr = d.ncols();
     if c.nrows() == 0 {
@@ -599,13 +588,13 @@ fn roger_basis(k: f64, roots: &[f64]) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// Index of the tabulated frequency equal to `kc` (relative tolerance 1e-12).
-pub(crate) fn find_tabulated(k: &[f64], kc: f64) -> Result<usize, UnsteadyAeroError> {
+pub(crate) fn find_tabulated(k: &[f64], kc: f64) -> Result<usize, AeroError> {
     if !kc.is_finite() {
-        return Err(UnsteadyAeroError::MatchFrequencyNotTabulated { k: kc });
+        return Err(AeroError::MatchFrequencyNotTabulated { k: kc });
     }
     k.iter()
         .position(|&v| (v - kc).abs() <= 1e-12 * kc.abs().max(1.0))
-        .ok_or(UnsteadyAeroError::MatchFrequencyNotTabulated { k: kc })
+        .ok_or(AeroError::MatchFrequencyNotTabulated { k: kc })
 }
 
 /// A Roger RFA `Q(s_bar) = A0 + A1 s_bar + A2 s_bar^2 + sum_l A_{l+2} s_bar/(s_bar + beta_l)`.
@@ -621,13 +610,13 @@ impl RogerModel {
     ///
     /// # Errors
     /// Lag-root errors (see [`validate_lag_roots`]),
-    /// [`UnsteadyAeroError::LengthMismatch`] for a wrong number of matrices,
-    /// [`UnsteadyAeroError::SizeMismatch`], [`UnsteadyAeroError::EmptyData`],
-    /// [`UnsteadyAeroError::NonFinite`].
-    pub fn new(lag_roots: Vec<f64>, a: Vec<Mat<f64>>) -> Result<Self, UnsteadyAeroError> {
+    /// [`AeroError::LengthMismatch`] for a wrong number of matrices,
+    /// [`AeroError::SizeMismatch`], [`AeroError::EmptyData`],
+    /// [`AeroError::NonFinite`].
+    pub fn new(lag_roots: Vec<f64>, a: Vec<Mat<f64>>) -> Result<Self, AeroError> {
         validate_lag_roots(&lag_roots)?;
         if a.len() != 3 + lag_roots.len() {
-            return Err(UnsteadyAeroError::LengthMismatch {
+            return Err(AeroError::LengthMismatch {
                 what: "Roger coefficient matrices (3 + number of lag roots)",
                 expected: 3 + lag_roots.len(),
                 found: a.len(),
@@ -635,13 +624,13 @@ impl RogerModel {
         }
         let (r, c) = (a[0].nrows(), a[0].ncols());
         if r == 0 || c == 0 {
-            return Err(UnsteadyAeroError::EmptyData {
+            return Err(AeroError::EmptyData {
                 what: "Roger coefficient matrix",
             });
         }
         for (idx, m) in a.iter().enumerate() {
             if m.nrows() != r || m.ncols() != c {
-                return Err(UnsteadyAeroError::SizeMismatch {
+                return Err(AeroError::SizeMismatch {
                     what: "Roger coefficient matrix",
                     index: idx,
                     expected: (r, c),
@@ -649,7 +638,7 @@ impl RogerModel {
                 });
             }
             if !all_finite(m.as_ref()) {
-                return Err(UnsteadyAeroError::NonFinite {
+                return Err(AeroError::NonFinite {
                     what: "Roger coefficient matrices",
                     index: idx,
                 });
@@ -704,8 +693,8 @@ impl RogerModel {
     /// `sum_l A_{l+2} x_l`, state `[x_1; ..; x_nL]`.
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::InvalidParameter`] unless `v` and `b` are finite and positive.
-    pub fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, UnsteadyAeroError> {
+    /// [`AeroError::InvalidParameter`] unless `v` and `b` are finite and positive.
+    pub fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, AeroError> {
         check_speed_and_length(v, b)?;
         let (no, ni) = (self.n_out(), self.n_in());
         let nl = self.lag_roots.len();
@@ -733,16 +722,16 @@ impl RogerModel {
 }
 
 /// Checks an airspeed and a reference length.
-pub(crate) fn check_speed_and_length(v: f64, b: f64) -> Result<(), UnsteadyAeroError> {
+pub(crate) fn check_speed_and_length(v: f64, b: f64) -> Result<(), AeroError> {
     if !(v.is_finite() && v > 0.0) {
-        return Err(UnsteadyAeroError::InvalidParameter {
+        return Err(AeroError::InvalidParameter {
             name: "airspeed V",
             value: v,
             reason: "must be finite and positive",
         });
     }
     if !(b.is_finite() && b > 0.0) {
-        return Err(UnsteadyAeroError::InvalidParameter {
+        return Err(AeroError::InvalidParameter {
             name: "reference semichord b",
             value: b,
             reason: "must be finite and positive",
@@ -776,8 +765,8 @@ impl LagStateSpace {
     /// `C` `n_out x n`, `D` `n_out x n_in`, all finite.
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::SizeMismatch`], [`UnsteadyAeroError::NonFinite`].
-    pub fn validate(&self, n_out: usize, n_in: usize) -> Result<(), UnsteadyAeroError> {
+    /// [`AeroError::SizeMismatch`], [`AeroError::NonFinite`].
+    pub fn validate(&self, n_out: usize, n_in: usize) -> Result<(), AeroError> {
         let n = self.a.nrows();
         let checks: [(&'static str, &Mat<f64>, (usize, usize)); 4] = [
             ("lag state matrix A", &self.a, (n, n)),
@@ -787,7 +776,7 @@ impl LagStateSpace {
         ];
         for (what, m, shape) in checks {
             if (m.nrows(), m.ncols()) != shape {
-                return Err(UnsteadyAeroError::SizeMismatch {
+                return Err(AeroError::SizeMismatch {
                     what,
                     index: 0,
                     expected: shape,
@@ -795,7 +784,7 @@ impl LagStateSpace {
                 });
             }
             if !all_finite(m.as_ref()) {
-                return Err(UnsteadyAeroError::NonFinite { what, index: 0 });
+                return Err(AeroError::NonFinite { what, index: 0 });
             }
         }
         Ok(())
@@ -805,9 +794,9 @@ impl LagStateSpace {
     /// `s`: `G(s) = (C (sI - A)^-1 B + D) s` (the factor `s` because the input is `xi'`).
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::Singular`] if `s` is an eigenvalue of `A`; shape
+    /// [`AeroError::Singular`] if `s` is an eigenvalue of `A`; shape
     /// errors as [`LagStateSpace::validate`].
-    pub fn transfer(&self, s: c64) -> Result<CMat, UnsteadyAeroError> {
+    pub fn transfer(&self, s: c64) -> Result<CMat, AeroError> {
         self.validate(self.c.nrows(), self.b.ncols())?;
         let n = self.n_states();
         let m = Mat::from_fn(n, n, |i, j| {
@@ -846,8 +835,8 @@ pub trait RationalAero {
     /// Lag dynamics at airspeed `v` and semichord `b`.
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::InvalidParameter`] for non-positive `v`, `b`.
-    fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, UnsteadyAeroError>;
+    /// [`AeroError::InvalidParameter`] for non-positive `v`, `b`.
+    fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, AeroError>;
 }
 
 impl RationalAero for RogerModel {
@@ -869,7 +858,7 @@ impl RationalAero for RogerModel {
     fn eval_s(&self, s_bar: c64) -> CMat {
         RogerModel::eval_s(self, s_bar)
     }
-    fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, UnsteadyAeroError> {
+    fn lag_state_space(&self, v: f64, b: f64) -> Result<LagStateSpace, AeroError> {
         RogerModel::lag_state_space(self, v, b)
     }
 }
@@ -888,14 +877,11 @@ pub struct RogerFit {
 ///
 /// # Errors
 /// Table errors ([`TabulatedGaf::validate`]), lag-root errors,
-/// [`UnsteadyAeroError::InvalidWeight`], [`UnsteadyAeroError::LengthMismatch`]
-/// (weights), [`UnsteadyAeroError::ZeroFrequencyMissing`],
-/// [`UnsteadyAeroError::MatchFrequencyNotTabulated`],
-/// [`UnsteadyAeroError::Underdetermined`], [`UnsteadyAeroError::Singular`].
-pub fn fit_roger(
-    data: &TabulatedGaf,
-    options: &RogerFitOptions,
-) -> Result<RogerFit, UnsteadyAeroError> {
+/// [`AeroError::InvalidWeight`], [`AeroError::LengthMismatch`]
+/// (weights), [`AeroError::ZeroFrequencyMissing`],
+/// [`AeroError::MatchFrequencyNotTabulated`],
+/// [`AeroError::Underdetermined`], [`AeroError::Singular`].
+pub fn fit_roger(data: &TabulatedGaf, options: &RogerFitOptions) -> Result<RogerFit, AeroError> {
     data.validate()?;
     let nk = data.len();
     let k_max = data.k[nk - 1];
@@ -942,7 +928,7 @@ pub fn fit_roger(
     let mut zero_constrained = false;
     if options.exact_at_zero {
         if data.k[0] != 0.0 {
-            return Err(UnsteadyAeroError::ZeroFrequencyMissing { first_k: data.k[0] });
+            return Err(AeroError::ZeroFrequencyMissing { first_k: data.k[0] });
         }
         let mut row = vec![0.0; nc];
         row[0] = 1.0;
@@ -968,7 +954,7 @@ pub fn fit_roger(
     }
     let total_equations = equations.max(c_rows.len());
     if total_equations < nc {
-        return Err(UnsteadyAeroError::Underdetermined {
+        return Err(AeroError::Underdetermined {
             unknowns: nc,
             equations: total_equations,
         });

@@ -63,7 +63,7 @@ impl Table {
                 }
             }
             if let Some(index) = bp.iter().position(|v| !v.is_finite()) {
-                return Err(AeroError::NonFinite { index });
+                return Err(AeroError::NonFiniteValue { index });
             }
         }
         let expected: usize = breakpoints.iter().map(Vec::len).product();
@@ -74,7 +74,7 @@ impl Table {
             });
         }
         if let Some(index) = values.iter().position(|v| !v.is_finite()) {
-            return Err(AeroError::NonFinite { index });
+            return Err(AeroError::NonFiniteValue { index });
         }
         let mut bps: [Vec<f64>; 3] = [vec![0.0], vec![0.0], vec![0.0]];
         let mut vs = [0usize; 3];

@@ -42,9 +42,9 @@
 //! Static divergence (steady aerodynamics): `K_thth - q 4 pi b^2 (a + 1/2) = 0`,
 //! i.e. `U_D / (b omega_theta) = sqrt(mu r^2 / (2 (1/2 + a)))`.
 
-use crate::aero_error::UnsteadyAeroError;
 use crate::complex::CMat;
-use crate::pk::{
+use crate::error::AeroError;
+use crate::pk_method::{
     FlutterPoint, InstabilityKind, PkOptions, StructuralModel, aeroelastic_state_matrix,
     eigenvalues_real, pk_flutter_speed, state_space_critical_speed,
 };
@@ -108,12 +108,12 @@ impl TypicalSection {
     /// Checks the parameters.
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::InvalidParameter`] for non-finite values or
+    /// [`AeroError::InvalidParameter`] for non-finite values or
     /// non-positive `mu, r2, sigma, b, omega_theta, rho`.
-    pub fn validate(&self) -> Result<(), UnsteadyAeroError> {
+    pub fn validate(&self) -> Result<(), AeroError> {
         for (name, v) in [("a", self.a), ("e", self.e)] {
             if !v.is_finite() {
-                return Err(UnsteadyAeroError::InvalidParameter {
+                return Err(AeroError::InvalidParameter {
                     name,
                     value: v,
                     reason: "must be finite",
@@ -129,7 +129,7 @@ impl TypicalSection {
             ("rho", self.rho),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(UnsteadyAeroError::InvalidParameter {
+                return Err(AeroError::InvalidParameter {
                     name,
                     value: v,
                     reason: "must be finite and positive",
@@ -173,8 +173,8 @@ impl TypicalSection {
     /// Structural matrices for `xi = [h/b, theta]` (module docs).
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::InvalidParameter`].
-    pub fn structure(&self) -> Result<StructuralModel, UnsteadyAeroError> {
+    /// [`AeroError::InvalidParameter`].
+    pub fn structure(&self) -> Result<StructuralModel, AeroError> {
         self.validate()?;
         let m = self.mass_per_span();
         let b2 = self.b * self.b;
@@ -224,11 +224,7 @@ impl TypicalSection {
     ///
     /// # Errors
     /// Table validation errors (see [`TabulatedGaf::validate`]).
-    pub fn tabulate(
-        &self,
-        k: Vec<f64>,
-        aero: Aerodynamics,
-    ) -> Result<TabulatedGaf, UnsteadyAeroError> {
+    pub fn tabulate(&self, k: Vec<f64>, aero: Aerodynamics) -> Result<TabulatedGaf, AeroError> {
         self.validate()?;
         TabulatedGaf::from_fn(k, |kk| self.aero_matrix(kk, aero))
     }
@@ -237,15 +233,15 @@ impl TypicalSection {
     /// `C = 1 - sum_l c_l s/(s + beta_l)` (module docs).
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::LengthMismatch`], lag-root errors.
+    /// [`AeroError::LengthMismatch`], lag-root errors.
     pub fn roger_from_lift_deficiency(
         &self,
         coeffs: &[f64],
         roots: &[f64],
-    ) -> Result<RogerModel, UnsteadyAeroError> {
+    ) -> Result<RogerModel, AeroError> {
         self.validate()?;
         if coeffs.len() != roots.len() {
-            return Err(UnsteadyAeroError::LengthMismatch {
+            return Err(AeroError::LengthMismatch {
                 what: "lift-deficiency coefficients (one per lag root)",
                 expected: roots.len(),
                 found: coeffs.len(),
@@ -278,9 +274,9 @@ impl TypicalSection {
     /// quasi-steady (no lags), steady (`A0` only).
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::InvalidParameter`] for [`Aerodynamics::Theodorsen`],
+    /// [`AeroError::InvalidParameter`] for [`Aerodynamics::Theodorsen`],
     /// which is not rational (fit it with [`crate::rfa::fit_roger`]).
-    pub fn rational_model(&self, aero: Aerodynamics) -> Result<RogerModel, UnsteadyAeroError> {
+    pub fn rational_model(&self, aero: Aerodynamics) -> Result<RogerModel, AeroError> {
         match aero {
             Aerodynamics::Jones => {
                 self.roger_from_lift_deficiency(&JONES_COEFFICIENTS, &JONES_LAG_ROOTS)
@@ -291,7 +287,7 @@ impl TypicalSection {
                 let a0 = qs.a()[0].clone();
                 RogerModel::new(vec![], vec![a0, Mat::zeros(2, 2), Mat::zeros(2, 2)])
             }
-            Aerodynamics::Theodorsen => Err(UnsteadyAeroError::InvalidParameter {
+            Aerodynamics::Theodorsen => Err(AeroError::InvalidParameter {
                 name: "aerodynamics",
                 value: f64::NAN,
                 reason: "exact Theodorsen aerodynamics have no finite rational realisation; fit an RFA",
@@ -300,27 +296,19 @@ impl TypicalSection {
     }
 
     /// State matrix at speed `u` with a rational aerodynamic model (state
-    /// `[h/b, theta, (h/b)', theta', lag states]`; see [`crate::pk`]).
+    /// `[h/b, theta, (h/b)', theta', lag states]`; see [`crate::pk_method`]).
     ///
     /// # Errors
     /// As [`aeroelastic_state_matrix`].
-    pub fn state_matrix(
-        &self,
-        aero: &dyn RationalAero,
-        u: f64,
-    ) -> Result<Mat<f64>, UnsteadyAeroError> {
+    pub fn state_matrix(&self, aero: &dyn RationalAero, u: f64) -> Result<Mat<f64>, AeroError> {
         aeroelastic_state_matrix(&self.structure()?, aero, self.rho, self.b, u)
     }
 
     /// Eigenvalues (1/s) of [`TypicalSection::state_matrix`].
     ///
     /// # Errors
-    /// As [`TypicalSection::state_matrix`], [`UnsteadyAeroError::EigenFailed`].
-    pub fn eigenvalues(
-        &self,
-        aero: &dyn RationalAero,
-        u: f64,
-    ) -> Result<Vec<c64>, UnsteadyAeroError> {
+    /// As [`TypicalSection::state_matrix`], [`AeroError::EigenFailed`].
+    pub fn eigenvalues(&self, aero: &dyn RationalAero, u: f64) -> Result<Vec<c64>, AeroError> {
         eigenvalues_real(&self.state_matrix(aero, u)?)
     }
 
@@ -334,7 +322,7 @@ impl TypicalSection {
         aero: Aerodynamics,
         reduced_velocities: &[f64],
         options: &PkOptions,
-    ) -> Result<FlutterPoint, UnsteadyAeroError> {
+    ) -> Result<FlutterPoint, AeroError> {
         let speeds: Vec<f64> = reduced_velocities.iter().map(|&v| self.speed(v)).collect();
         pk_flutter_speed(
             &self.structure()?,
@@ -357,7 +345,7 @@ impl TypicalSection {
         reduced_velocities: &[f64],
         kind: InstabilityKind,
         speed_tol: f64,
-    ) -> Result<FlutterPoint, UnsteadyAeroError> {
+    ) -> Result<FlutterPoint, AeroError> {
         let speeds: Vec<f64> = reduced_velocities.iter().map(|&v| self.speed(v)).collect();
         let structure = self.structure()?;
         state_space_critical_speed(

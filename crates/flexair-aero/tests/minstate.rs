@@ -6,7 +6,7 @@
 //! section 5): `Q(s) = A0 + A1 s + A2 s^2 + D (s I - R)^-1 E s`.
 
 use faer::{Mat, c64};
-use flexair_aero::aero_error::UnsteadyAeroError;
+use flexair_aero::AeroError;
 use flexair_aero::minstate::{MinStateFitOptions, MinStateModel, fit_minimum_state};
 use flexair_aero::rfa::{LagRoots, TabulatedGaf};
 
@@ -137,10 +137,7 @@ fn minimum_state_bad_input() {
         },
     )
     .unwrap_err();
-    assert!(matches!(
-        e,
-        UnsteadyAeroError::NonPositiveLagRoot { index: 1, .. }
-    ));
+    assert!(matches!(e, AeroError::NonPositiveLagRoot { index: 1, .. }));
     let e = fit_minimum_state(
         &data,
         &MinStateFitOptions {
@@ -149,7 +146,7 @@ fn minimum_state_bad_input() {
         },
     )
     .unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::InvalidParameter { .. }));
+    assert!(matches!(e, AeroError::InvalidParameter { .. }));
     let e = fit_minimum_state(
         &data,
         &MinStateFitOptions {
@@ -160,7 +157,7 @@ fn minimum_state_bad_input() {
     .unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::SizeMismatch {
+        AeroError::SizeMismatch {
             expected: (4, 5),
             found: (2, 5),
             ..
@@ -176,7 +173,7 @@ fn minimum_state_bad_input() {
     .unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::LengthMismatch {
+        AeroError::LengthMismatch {
             expected: 16,
             found: 3,
             ..
@@ -192,16 +189,10 @@ fn minimum_state_bad_input() {
         },
     )
     .unwrap_err();
-    assert!(matches!(
-        e,
-        UnsteadyAeroError::InvalidWeight { index: 2, .. }
-    ));
+    assert!(matches!(e, AeroError::InvalidWeight { index: 2, .. }));
     let few = TabulatedGaf::from_fn(vec![0.0, 1.0], |k| model.eval(k)).unwrap();
     let e = fit_minimum_state(&few, &MinStateFitOptions::default()).unwrap_err();
-    assert!(
-        matches!(e, UnsteadyAeroError::Underdetermined { .. }),
-        "{e}"
-    );
+    assert!(matches!(e, AeroError::Underdetermined { .. }), "{e}");
     // model construction
     let e = MinStateModel::new(
         Mat::zeros(2, 2),
@@ -212,7 +203,7 @@ fn minimum_state_bad_input() {
         Mat::zeros(1, 2),
     )
     .unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::NonPositiveLagRoot { .. }));
+    assert!(matches!(e, AeroError::NonPositiveLagRoot { .. }));
     let e = MinStateModel::new(
         Mat::zeros(2, 2),
         Mat::zeros(2, 2),
@@ -224,7 +215,7 @@ fn minimum_state_bad_input() {
     .unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::SizeMismatch {
+        AeroError::SizeMismatch {
             expected: (2, 1),
             found: (2, 2),
             ..

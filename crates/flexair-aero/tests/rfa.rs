@@ -6,7 +6,7 @@
 //! `Q(s) = A0 + A1 s + A2 s^2 + sum_l A_{l+2} s / (s + beta_l)`, `s = i k`.
 
 use faer::{Mat, c64};
-use flexair_aero::aero_error::UnsteadyAeroError;
+use flexair_aero::AeroError;
 use flexair_aero::rfa::{
     LagRoots, RationalAero, RogerFitOptions, RogerModel, TabulatedGaf, auto_lag_roots, fit_roger,
 };
@@ -185,7 +185,7 @@ fn auto_lag_roots_rule() {
     );
     assert!(matches!(
         auto_lag_roots(0.0, 2),
-        Err(UnsteadyAeroError::InvalidParameter { .. })
+        Err(AeroError::InvalidParameter { .. })
     ));
 }
 
@@ -195,26 +195,20 @@ fn bad_input_is_reported_with_specific_variants() {
     // k not strictly increasing
     let e = TabulatedGaf::from_fn(vec![0.0, 0.5, 0.5, 1.0], q).unwrap_err();
     assert!(
-        matches!(
-            e,
-            UnsteadyAeroError::FrequenciesNotIncreasing { index: 2, .. }
-        ),
+        matches!(e, AeroError::FrequenciesNotIncreasing { index: 2, .. }),
         "{e}"
     );
     let e = TabulatedGaf::from_fn(vec![0.0, 0.6, 0.5], q).unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::FrequenciesNotIncreasing { index: 2, .. }
+        AeroError::FrequenciesNotIncreasing { index: 2, .. }
     ));
     // negative k
     let e = TabulatedGaf::from_fn(vec![-0.1, 0.5], q).unwrap_err();
-    assert!(matches!(
-        e,
-        UnsteadyAeroError::NegativeFrequency { index: 0, .. }
-    ));
+    assert!(matches!(e, AeroError::NegativeFrequency { index: 0, .. }));
     // empty
     let e = TabulatedGaf::new(vec![], vec![]).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::EmptyData { .. }));
+    assert!(matches!(e, AeroError::EmptyData { .. }));
     // size mismatch among the matrices
     let e = TabulatedGaf::new(
         vec![0.0, 0.5, 1.0],
@@ -224,7 +218,7 @@ fn bad_input_is_reported_with_specific_variants() {
     assert!(
         matches!(
             e,
-            UnsteadyAeroError::SizeMismatch {
+            AeroError::SizeMismatch {
                 index: 2,
                 expected: (2, 2),
                 found: (2, 3),
@@ -237,7 +231,7 @@ fn bad_input_is_reported_with_specific_variants() {
     let e = TabulatedGaf::new(vec![0.0, 0.5], vec![Mat::zeros(2, 2)]).unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::LengthMismatch {
+        AeroError::LengthMismatch {
             expected: 2,
             found: 1,
             ..
@@ -247,7 +241,7 @@ fn bad_input_is_reported_with_specific_variants() {
     let mut nan = Mat::<c64>::zeros(2, 2);
     nan[(0, 1)] = c64::new(f64::NAN, 0.0);
     let e = TabulatedGaf::new(vec![0.0, 0.5], vec![Mat::zeros(2, 2), nan]).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::NonFinite { index: 1, .. }));
+    assert!(matches!(e, AeroError::NonFinite { index: 1, .. }));
     // public fields edited into an invalid state are caught by the fit
     let model = known_model();
     let mut data = TabulatedGaf::from_fn(frequencies(15, 2.0), |k| model.eval(k)).unwrap();
@@ -255,7 +249,7 @@ fn bad_input_is_reported_with_specific_variants() {
     let e = fit_roger(&data, &RogerFitOptions::default()).unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::FrequenciesNotIncreasing { index: 3, .. }
+        AeroError::FrequenciesNotIncreasing { index: 3, .. }
     ));
 
     let data = TabulatedGaf::from_fn(frequencies(15, 2.0), |k| model.eval(k)).unwrap();
@@ -266,21 +260,18 @@ fn bad_input_is_reported_with_specific_variants() {
     // negative / zero / NaN lag roots
     let e = fit_roger(&data, &with_roots(vec![0.2, -0.3])).unwrap_err();
     assert!(
-        matches!(e, UnsteadyAeroError::NonPositiveLagRoot { index: 1, value } if value == -0.3),
+        matches!(e, AeroError::NonPositiveLagRoot { index: 1, value } if value == -0.3),
         "{e}"
     );
     let e = fit_roger(&data, &with_roots(vec![0.0])).unwrap_err();
-    assert!(matches!(
-        e,
-        UnsteadyAeroError::NonPositiveLagRoot { index: 0, .. }
-    ));
+    assert!(matches!(e, AeroError::NonPositiveLagRoot { index: 0, .. }));
     let e = fit_roger(&data, &with_roots(vec![f64::NAN])).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::NonPositiveLagRoot { .. }));
+    assert!(matches!(e, AeroError::NonPositiveLagRoot { .. }));
     // duplicate lag roots
     let e = fit_roger(&data, &with_roots(vec![0.2, 0.5, 0.2])).unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::DuplicateLagRoot {
+        AeroError::DuplicateLagRoot {
             first: 0,
             second: 2,
             ..
@@ -297,7 +288,7 @@ fn bad_input_is_reported_with_specific_variants() {
     .unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::LengthMismatch {
+        AeroError::LengthMismatch {
             expected: 15,
             found: 3,
             ..
@@ -313,10 +304,7 @@ fn bad_input_is_reported_with_specific_variants() {
         },
     )
     .unwrap_err();
-    assert!(matches!(
-        e,
-        UnsteadyAeroError::InvalidWeight { index: 4, .. }
-    ));
+    assert!(matches!(e, AeroError::InvalidWeight { index: 4, .. }));
     // constraints
     let no_zero =
         TabulatedGaf::from_fn(vec![0.1, 0.2, 0.4, 0.8, 1.0, 1.5, 2.0], |k| model.eval(k)).unwrap();
@@ -329,7 +317,7 @@ fn bad_input_is_reported_with_specific_variants() {
         },
     )
     .unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::ZeroFrequencyMissing { .. }));
+    assert!(matches!(e, AeroError::ZeroFrequencyMissing { .. }));
     let e = fit_roger(
         &data,
         &RogerFitOptions {
@@ -338,16 +326,13 @@ fn bad_input_is_reported_with_specific_variants() {
         },
     )
     .unwrap_err();
-    assert!(matches!(
-        e,
-        UnsteadyAeroError::MatchFrequencyNotTabulated { .. }
-    ));
+    assert!(matches!(e, AeroError::MatchFrequencyNotTabulated { .. }));
     // too few frequencies for 3 + 4 unknowns: k = 0 (1 eq) + 2 points (4 eq) = 5
     let few = TabulatedGaf::from_fn(vec![0.0, 0.5, 1.0], |k| model.eval(k)).unwrap();
     let e = fit_roger(&few, &RogerFitOptions::default()).unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::Underdetermined {
+        AeroError::Underdetermined {
             unknowns: 7,
             equations: 5
         }
@@ -356,7 +341,7 @@ fn bad_input_is_reported_with_specific_variants() {
     let e = RogerModel::new(vec![0.1], vec![Mat::zeros(2, 2); 3]).unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::LengthMismatch {
+        AeroError::LengthMismatch {
             expected: 4,
             found: 3,
             ..
@@ -367,16 +352,13 @@ fn bad_input_is_reported_with_specific_variants() {
         vec![Mat::zeros(2, 2), Mat::zeros(2, 2), Mat::zeros(3, 2)],
     )
     .unwrap_err();
-    assert!(matches!(
-        e,
-        UnsteadyAeroError::SizeMismatch { index: 2, .. }
-    ));
+    assert!(matches!(e, AeroError::SizeMismatch { index: 2, .. }));
     let e = model.lag_state_space(0.0, 1.0).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::InvalidParameter { .. }));
+    assert!(matches!(e, AeroError::InvalidParameter { .. }));
     let e = model.lag_state_space(10.0, -1.0).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::InvalidParameter { .. }));
+    assert!(matches!(e, AeroError::InvalidParameter { .. }));
     // errors carry readable messages
-    let msg = UnsteadyAeroError::DuplicateLagRoot {
+    let msg = AeroError::DuplicateLagRoot {
         first: 0,
         second: 2,
         value: 0.2,
@@ -425,7 +407,7 @@ fn lag_states_reproduce_the_rfa_lag_terms() {
     broken.c = Mat::zeros(3, 2);
     assert!(matches!(
         broken.transfer(c64::new(0.0, 1.0)),
-        Err(UnsteadyAeroError::SizeMismatch { .. })
+        Err(AeroError::SizeMismatch { .. })
     ));
     // the trait view agrees
     let dynm: &dyn RationalAero = &model;

@@ -10,7 +10,9 @@
 //! divergence speed V_D = sqrt(mu r^2 / (2 (1/2 + a))).
 
 use flexair_aero::minstate::{MinStateFitOptions, fit_minimum_state};
-use flexair_aero::pk::{FlutterPoint, InstabilityKind, PkOptions, pk_flutter_speed, pk_sweep};
+use flexair_aero::pk_method::{
+    FlutterPoint, InstabilityKind, PkOptions, pk_flutter_speed, pk_sweep,
+};
 use flexair_aero::rfa::{LagRoots, RationalAero, RogerFitOptions, TabulatedGaf, fit_roger};
 use flexair_aero::typical_section::{Aerodynamics, TypicalSection};
 

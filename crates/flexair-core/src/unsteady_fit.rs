@@ -88,7 +88,7 @@ fn rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn aero_err(path: String) -> impl Fn(flexair_aero::aero_error::UnsteadyAeroError) -> Error {
+fn aero_err(path: String) -> impl Fn(flexair_aero::AeroError) -> Error {
     move |e| Error::invalid(path.clone(), e.to_string())
 }
 

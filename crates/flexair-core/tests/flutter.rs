@@ -9,7 +9,7 @@
 //! typical_section_fixture_is_current` rewrites it); the test checks that the committed file
 //! holds the same numbers.
 
-use flexair_aero::pk::PkOptions;
+use flexair_aero::pk_method::PkOptions;
 use flexair_aero::typical_section::{Aerodynamics, TypicalSection};
 use flexair_core::atmosphere::Atmosphere;
 use flexair_core::flutter::worst::{

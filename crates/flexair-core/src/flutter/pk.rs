@@ -5,7 +5,7 @@
 //! K = diag(w_j^2 M_j), and Q the modal rows and columns of the tabulated GAF (a mode missing
 //! from the table has a zero row/column), so that
 //! [ (V/b)^2 M p_bar^2 + (V/b) C p_bar + K - qbar Q(ik) ] xi = 0 is solved by
-//! [`flexair_aero::pk`] (iteration on k until Im p_bar = k).
+//! [`flexair_aero::pk_method`] (iteration on k until Im p_bar = k).
 //!
 //! - **Interpolation in k**: a natural cubic spline through the tabulated points, separately
 //!   for the real and imaginary part of every entry; above the largest tabulated k the spline
@@ -14,10 +14,10 @@
 //! - **Interpolation in Mach**: linear between the tabulated Mach nodes, clamped to the end
 //!   nodes (as the model's GAF nodes), at the Mach number of each speed at the altitude.
 //! - **Continuation**: with one Mach node (Q independent of the speed),
-//!   [`flexair_aero::pk::pk_sweep`] continues every mode from the previous speed. With several
-//!   nodes Q changes with the speed, so every speed is solved by
-//!   [`flexair_aero::pk::pk_solve`] (modes started at their in-vacuo frequencies) and roots are
-//!   assigned to the previous speed's by the Hungarian method on |dp| / |p|.
+//!   [`flexair_aero::pk_method::pk_sweep`] continues every mode from the previous speed. With
+//!   several nodes Q changes with the speed, so every speed is solved by
+//!   [`flexair_aero::pk_method::pk_solve`] (modes started at their in-vacuo frequencies) and
+//!   roots are assigned to the previous speed's by the Hungarian method on |dp| / |p|.
 //! - **Onset**: as the state-space sweep: first interval where a mode's Re p turns positive,
 //!   bisected to the relative tolerance (each midpoint solved by the same continuation from the
 //!   start of the sweep), Re p interpolated linearly in the final bracket. Divergence is static:
@@ -35,7 +35,7 @@ use crate::model::ModeRole;
 use crate::unsteady_fit::tabulated;
 use faer::{Mat, c64};
 use flexair_aero::complex::CMat;
-use flexair_aero::pk::{PkOptions, PkRoot, StructuralModel, pk_solve, pk_sweep};
+use flexair_aero::pk_method::{PkOptions, PkRoot, StructuralModel, pk_solve, pk_sweep};
 use std::cell::Cell;
 
 /// Natural cubic spline data of one Mach node (entries of the modal Q).
@@ -251,7 +251,7 @@ impl ModalQ {
     }
 }
 
-fn aero_err(e: flexair_aero::aero_error::UnsteadyAeroError) -> Error {
+fn aero_err(e: flexair_aero::AeroError) -> Error {
     Error::invalid("p-k", e.to_string())
 }
 

@@ -58,10 +58,28 @@ fn aero_error_path(base: &str, e: &AeroError) -> String {
         }
         AeroError::EmptyAxis { axis } => format!("{base}.breakpoints[{axis}]"),
         AeroError::ValueCount { .. } => format!("{base}.values"),
-        AeroError::NonFinite { .. } => format!("{base}.values"),
+        AeroError::NonFiniteValue { .. } => format!("{base}.values"),
         AeroError::AxisCount { .. } => format!("{base}.breakpoints"),
         AeroError::TableDimension { .. } => format!("{base}.variables"),
         AeroError::MatrixShape { name, .. } => format!("{base}.{name}"),
+        // Unsteady-aerodynamics errors (not raised by tables or quasi-steady GAFs): the item.
+        AeroError::EmptyData { .. }
+        | AeroError::FrequenciesNotIncreasing { .. }
+        | AeroError::NegativeFrequency { .. }
+        | AeroError::NonFinite { .. }
+        | AeroError::LengthMismatch { .. }
+        | AeroError::SizeMismatch { .. }
+        | AeroError::NonPositiveLagRoot { .. }
+        | AeroError::DuplicateLagRoot { .. }
+        | AeroError::Underdetermined { .. }
+        | AeroError::ZeroFrequencyMissing { .. }
+        | AeroError::MatchFrequencyNotTabulated { .. }
+        | AeroError::InvalidWeight { .. }
+        | AeroError::InvalidParameter { .. }
+        | AeroError::Singular { .. }
+        | AeroError::EigenFailed { .. }
+        | AeroError::NoConvergence { .. }
+        | AeroError::NoCrossing { .. } => base.to_string(),
     }
 }
 

@@ -5,9 +5,9 @@
 //! `[(U/b)^2 M p_bar^2 + (U/b) C p_bar + K - q Q(ik)] xi = 0`, `k = Im p_bar`.
 
 use faer::{Mat, c64};
-use flexair_aero::aero_error::UnsteadyAeroError;
+use flexair_aero::AeroError;
 use flexair_aero::complex::CMat;
-use flexair_aero::pk::{
+use flexair_aero::pk_method::{
     InstabilityKind, PkOptions, StructuralModel, eigenvalue_product_sign, pk_flutter_speed,
     pk_solve, pk_sweep, state_space_critical_speed,
 };
@@ -61,7 +61,7 @@ fn frequency_independent_stiffness_is_solved_exactly() {
         assert!((r.frequency - w).abs() < 1e-10);
     }
     // divergence of DOF 0 at q = 8, i.e. U = 4: a real root through zero
-    let sys = |u: f64| -> Result<Mat<f64>, UnsteadyAeroError> {
+    let sys = |u: f64| -> Result<Mat<f64>, AeroError> {
         let q = 0.5 * u * u;
         Ok(Mat::from_fn(4, 4, |i, j| match (i, j) {
             (0, 2) | (1, 3) => 1.0,
@@ -98,7 +98,7 @@ fn aerodynamic_damping_crossing() {
     assert!(sw.roots[0][0].damping_ratio > 0.0 && sw.roots[1][0].damping_ratio < 0.0);
     // no crossing in a low range
     let e = pk_flutter_speed(&s, q, 1.0, 1.0, &[1.0, 2.0, 3.0], &PkOptions::default()).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::NoCrossing { .. }));
+    assert!(matches!(e, AeroError::NoCrossing { .. }));
 }
 
 #[test]
@@ -107,26 +107,26 @@ fn bad_input() {
     let z = |_: f64| Mat::<c64>::zeros(2, 2);
     let opt = PkOptions::default();
     let e = pk_solve(&s, z, 1.0, 1.0, -3.0, &opt).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::InvalidParameter { .. }));
+    assert!(matches!(e, AeroError::InvalidParameter { .. }));
     let e = pk_solve(&s, z, f64::NAN, 1.0, 3.0, &opt).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::InvalidParameter { .. }));
+    assert!(matches!(e, AeroError::InvalidParameter { .. }));
     let wrong = |_: f64| -> CMat { Mat::zeros(3, 2) };
     let e = pk_solve(&s, wrong, 1.0, 1.0, 3.0, &opt).unwrap_err();
     assert!(matches!(
         e,
-        UnsteadyAeroError::SizeMismatch {
+        AeroError::SizeMismatch {
             expected: (2, 2),
             found: (3, 2),
             ..
         }
     ));
     let e = pk_sweep(&s, z, 1.0, 1.0, &[2.0, 1.0], &opt).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::InvalidParameter { .. }));
+    assert!(matches!(e, AeroError::InvalidParameter { .. }));
     let singular = StructuralModel::new(Mat::zeros(2, 2), None, Mat::zeros(2, 2)).unwrap();
     let e = pk_solve(&singular, z, 1.0, 1.0, 3.0, &opt).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::Singular { .. }), "{e}");
+    assert!(matches!(e, AeroError::Singular { .. }), "{e}");
     let e = StructuralModel::new(Mat::zeros(2, 2), None, Mat::zeros(3, 3)).unwrap_err();
-    assert!(matches!(e, UnsteadyAeroError::SizeMismatch { .. }));
+    assert!(matches!(e, AeroError::SizeMismatch { .. }));
     assert_eq!(
         eigenvalue_product_sign(&[c64::new(-1.0, 0.0), c64::new(2.0, 1.0)]),
         -1

@@ -1,5 +1,6 @@
-//! Flutter analysis of an `n`-DOF aeroelastic system: the p-k method in the
-//! frequency domain, and eigenvalues of the time-domain (RFA lag-state) model.
+//! The p-k method: flutter analysis of an `n`-DOF aeroelastic system in the
+//! frequency domain (iteration on the reduced frequency k), and eigenvalues of
+//! the time-domain (RFA lag-state) model.
 //!
 //! # Equations of motion
 //!
@@ -64,8 +65,8 @@
 //! bisection; divergence is where a real eigenvalue passes through zero (sign
 //! change of `det A_sys`, the product of the eigenvalues).
 
-use crate::aero_error::UnsteadyAeroError;
 use crate::complex::{CMat, all_finite, all_finite_c, solve_complex, solve_real, to_complex};
+use crate::error::AeroError;
 use crate::rfa::{RationalAero, check_speed_and_length};
 use faer::{Mat, c64};
 
@@ -89,7 +90,7 @@ impl StructuralModel {
         mass: Mat<f64>,
         damping: Option<Mat<f64>>,
         stiffness: Mat<f64>,
-    ) -> Result<Self, UnsteadyAeroError> {
+    ) -> Result<Self, AeroError> {
         let s = Self {
             mass,
             damping,
@@ -107,12 +108,12 @@ impl StructuralModel {
     /// Checks shapes and finiteness.
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::EmptyData`], [`UnsteadyAeroError::SizeMismatch`],
-    /// [`UnsteadyAeroError::NonFinite`].
-    pub fn validate(&self) -> Result<(), UnsteadyAeroError> {
+    /// [`AeroError::EmptyData`], [`AeroError::SizeMismatch`],
+    /// [`AeroError::NonFinite`].
+    pub fn validate(&self) -> Result<(), AeroError> {
         let n = self.mass.nrows();
         if n == 0 {
-            return Err(UnsteadyAeroError::EmptyData {
+            return Err(AeroError::EmptyData {
                 what: "mass matrix",
             });
         }
@@ -125,7 +126,7 @@ impl StructuralModel {
         }
         for (what, m) in list {
             if (m.nrows(), m.ncols()) != (n, n) {
-                return Err(UnsteadyAeroError::SizeMismatch {
+                return Err(AeroError::SizeMismatch {
                     what,
                     index: 0,
                     expected: (n, n),
@@ -133,7 +134,7 @@ impl StructuralModel {
                 });
             }
             if !all_finite(m.as_ref()) {
-                return Err(UnsteadyAeroError::NonFinite { what, index: 0 });
+                return Err(AeroError::NonFinite { what, index: 0 });
             }
         }
         Ok(())
@@ -150,15 +151,13 @@ impl StructuralModel {
     /// the eigenvalues of `M^-1 K` (real parts, clamped at 0).
     ///
     /// # Errors
-    /// [`UnsteadyAeroError::Singular`] (mass), [`UnsteadyAeroError::EigenFailed`].
-    pub fn natural_frequencies(&self) -> Result<Vec<f64>, UnsteadyAeroError> {
+    /// [`AeroError::Singular`] (mass), [`AeroError::EigenFailed`].
+    pub fn natural_frequencies(&self) -> Result<Vec<f64>, AeroError> {
         self.validate()?;
         let mk = solve_real(self.mass.as_ref(), self.stiffness.as_ref(), "mass matrix")?;
-        let ev = mk
-            .eigenvalues()
-            .map_err(|_| UnsteadyAeroError::EigenFailed {
-                what: "M^-1 K (natural frequencies)",
-            })?;
+        let ev = mk.eigenvalues().map_err(|_| AeroError::EigenFailed {
+            what: "M^-1 K (natural frequencies)",
+        })?;
         let mut w: Vec<f64> = ev.iter().map(|l| l.re.max(0.0).sqrt()).collect();
         w.sort_by(|a, b| a.total_cmp(b));
         Ok(w)
@@ -212,9 +211,9 @@ pub struct PkRoot {
     pub converged: bool,
 }
 
-fn check_aero(q: &CMat, n: usize, k: f64) -> Result<(), UnsteadyAeroError> {
+fn check_aero(q: &CMat, n: usize, k: f64) -> Result<(), AeroError> {
     if (q.nrows(), q.ncols()) != (n, n) {
-        return Err(UnsteadyAeroError::SizeMismatch {
+        return Err(AeroError::SizeMismatch {
             what: "aerodynamic matrix Q(ik)",
             index: 0,
             expected: (n, n),
@@ -222,7 +221,7 @@ fn check_aero(q: &CMat, n: usize, k: f64) -> Result<(), UnsteadyAeroError> {
         });
     }
     if !all_finite_c(q.as_ref()) {
-        return Err(UnsteadyAeroError::InvalidParameter {
+        return Err(AeroError::InvalidParameter {
             name: "reduced frequency k (Q(ik) not finite there)",
             value: k,
             reason: "the aerodynamic matrix function returned a non-finite value",
@@ -231,9 +230,9 @@ fn check_aero(q: &CMat, n: usize, k: f64) -> Result<(), UnsteadyAeroError> {
     Ok(())
 }
 
-fn check_rho(rho: f64) -> Result<(), UnsteadyAeroError> {
+fn check_rho(rho: f64) -> Result<(), AeroError> {
     if !(rho.is_finite() && rho >= 0.0) {
-        return Err(UnsteadyAeroError::InvalidParameter {
+        return Err(AeroError::InvalidParameter {
             name: "air density rho",
             value: rho,
             reason: "must be finite and non-negative",
@@ -247,7 +246,7 @@ fn pk_eigenvalues(
     structure: &StructuralModel,
     qk: &CMat,
     qdyn: f64,
-) -> Result<Vec<c64>, UnsteadyAeroError> {
+) -> Result<Vec<c64>, AeroError> {
     let n = structure.n_dof();
     let keff = Mat::from_fn(n, n, |i, j| {
         c64::new(structure.stiffness[(i, j)], 0.0) - qk[(i, j)] * qdyn
@@ -271,7 +270,7 @@ fn pk_eigenvalues(
             -mcd[(i - n, j - n)]
         }
     });
-    a.eigenvalues().map_err(|_| UnsteadyAeroError::EigenFailed {
+    a.eigenvalues().map_err(|_| AeroError::EigenFailed {
         what: "p-k companion matrix",
     })
 }
@@ -286,7 +285,7 @@ fn pk_mode<F: Fn(f64) -> CMat>(
     u: f64,
     p_bar0: c64,
     opt: &PkOptions,
-) -> Result<PkRoot, UnsteadyAeroError> {
+) -> Result<PkRoot, AeroError> {
     let n = structure.n_dof();
     let qdyn = 0.5 * rho * u * u;
     let mut target = p_bar0;
@@ -312,7 +311,7 @@ fn pk_mode<F: Fn(f64) -> CMat>(
             }
         }
         let Some((_, pb)) = best else {
-            return Err(UnsteadyAeroError::EigenFailed {
+            return Err(AeroError::EigenFailed {
                 what: "p-k iteration (no root in the upper half plane)",
             });
         };
@@ -355,9 +354,9 @@ fn pk_mode<F: Fn(f64) -> CMat>(
 /// `q` is the aerodynamic matrix function `k -> Q(ik)` (`n x n`).
 ///
 /// # Errors
-/// Structural errors, [`UnsteadyAeroError::InvalidParameter`] (speed, length,
-/// density, non-finite `Q`), [`UnsteadyAeroError::SizeMismatch`] (`Q`),
-/// [`UnsteadyAeroError::Singular`], [`UnsteadyAeroError::EigenFailed`].
+/// Structural errors, [`AeroError::InvalidParameter`] (speed, length,
+/// density, non-finite `Q`), [`AeroError::SizeMismatch`] (`Q`),
+/// [`AeroError::Singular`], [`AeroError::EigenFailed`].
 pub fn pk_solve<F: Fn(f64) -> CMat>(
     structure: &StructuralModel,
     q: F,
@@ -365,7 +364,7 @@ pub fn pk_solve<F: Fn(f64) -> CMat>(
     b: f64,
     u: f64,
     options: &PkOptions,
-) -> Result<Vec<PkRoot>, UnsteadyAeroError> {
+) -> Result<Vec<PkRoot>, AeroError> {
     structure.validate()?;
     check_speed_and_length(u, b)?;
     check_rho(rho)?;
@@ -384,20 +383,20 @@ pub struct PkSweep {
     pub roots: Vec<Vec<PkRoot>>,
 }
 
-fn check_speeds(speeds: &[f64]) -> Result<(), UnsteadyAeroError> {
+fn check_speeds(speeds: &[f64]) -> Result<(), AeroError> {
     if speeds.is_empty() {
-        return Err(UnsteadyAeroError::EmptyData { what: "speeds" });
+        return Err(AeroError::EmptyData { what: "speeds" });
     }
     for (i, &s) in speeds.iter().enumerate() {
         if !(s.is_finite() && s > 0.0) {
-            return Err(UnsteadyAeroError::InvalidParameter {
+            return Err(AeroError::InvalidParameter {
                 name: "speed",
                 value: s,
                 reason: "speeds must be finite and positive",
             });
         }
         if i > 0 && s <= speeds[i - 1] {
-            return Err(UnsteadyAeroError::InvalidParameter {
+            return Err(AeroError::InvalidParameter {
                 name: "speed",
                 value: s,
                 reason: "speeds must be strictly increasing",
@@ -418,7 +417,7 @@ pub fn pk_sweep<F: Fn(f64) -> CMat>(
     b: f64,
     speeds: &[f64],
     options: &PkOptions,
-) -> Result<PkSweep, UnsteadyAeroError> {
+) -> Result<PkSweep, AeroError> {
     check_speeds(speeds)?;
     let mut roots: Vec<Vec<PkRoot>> = Vec::with_capacity(speeds.len());
     let first = pk_solve(structure, &q, rho, b, speeds[0], options)?;
@@ -465,7 +464,7 @@ fn growing(r: &PkRoot) -> bool {
 /// `Re p = 0` linearly inside the final bracket.
 ///
 /// # Errors
-/// As [`pk_sweep`]; [`UnsteadyAeroError::NoCrossing`] if no mode crosses.
+/// As [`pk_sweep`]; [`AeroError::NoCrossing`] if no mode crosses.
 pub fn pk_flutter_speed<F: Fn(f64) -> CMat>(
     structure: &StructuralModel,
     q: F,
@@ -473,7 +472,7 @@ pub fn pk_flutter_speed<F: Fn(f64) -> CMat>(
     b: f64,
     speeds: &[f64],
     options: &PkOptions,
-) -> Result<FlutterPoint, UnsteadyAeroError> {
+) -> Result<FlutterPoint, AeroError> {
     let sweep = pk_sweep(structure, &q, rho, b, speeds, options)?;
     for s in 1..sweep.speeds.len() {
         // the mode with the earliest crossing in this interval: pick the first found
@@ -513,7 +512,7 @@ pub fn pk_flutter_speed<F: Fn(f64) -> CMat>(
             }
         }
     }
-    Err(UnsteadyAeroError::NoCrossing {
+    Err(AeroError::NoCrossing {
         what: "p-k flutter crossing",
         u_min: speeds[0],
         u_max: speeds[speeds.len() - 1],
@@ -524,21 +523,21 @@ pub fn pk_flutter_speed<F: Fn(f64) -> CMat>(
 /// (module docs), state `[xi; xi'; x_L]`.
 ///
 /// # Errors
-/// Structural and parameter errors, [`UnsteadyAeroError::SizeMismatch`] if the
-/// model is not `n x n`, [`UnsteadyAeroError::Singular`] if `Mt` is singular.
+/// Structural and parameter errors, [`AeroError::SizeMismatch`] if the
+/// model is not `n x n`, [`AeroError::Singular`] if `Mt` is singular.
 pub fn aeroelastic_state_matrix(
     structure: &StructuralModel,
     aero: &dyn RationalAero,
     rho: f64,
     b: f64,
     u: f64,
-) -> Result<Mat<f64>, UnsteadyAeroError> {
+) -> Result<Mat<f64>, AeroError> {
     structure.validate()?;
     check_speed_and_length(u, b)?;
     check_rho(rho)?;
     let n = structure.n_dof();
     if (aero.n_out(), aero.n_in()) != (n, n) {
-        return Err(UnsteadyAeroError::SizeMismatch {
+        return Err(AeroError::SizeMismatch {
             what: "aerodynamic model (must be n_dof x n_dof)",
             index: 0,
             expected: (n, n),
@@ -549,7 +548,7 @@ pub fn aeroelastic_state_matrix(
     lag.validate(n, n)?;
     for (what, m) in [("A0", aero.a0()), ("A1", aero.a1()), ("A2", aero.a2())] {
         if (m.nrows(), m.ncols()) != (n, n) {
-            return Err(UnsteadyAeroError::SizeMismatch {
+            return Err(AeroError::SizeMismatch {
                 what,
                 index: 0,
                 expected: (n, n),
@@ -557,7 +556,7 @@ pub fn aeroelastic_state_matrix(
             });
         }
         if !all_finite(m.as_ref()) {
-            return Err(UnsteadyAeroError::NonFinite { what, index: 0 });
+            return Err(AeroError::NonFinite { what, index: 0 });
         }
     }
     let nl = lag.n_states();
@@ -605,11 +604,11 @@ pub fn aeroelastic_state_matrix(
 /// Eigenvalues of a real square matrix (faer's real nonsymmetric eigensolver).
 ///
 /// # Errors
-/// [`UnsteadyAeroError::SizeMismatch`] if not square, [`UnsteadyAeroError::NonFinite`],
-/// [`UnsteadyAeroError::EigenFailed`].
-pub fn eigenvalues_real(a: &Mat<f64>) -> Result<Vec<c64>, UnsteadyAeroError> {
+/// [`AeroError::SizeMismatch`] if not square, [`AeroError::NonFinite`],
+/// [`AeroError::EigenFailed`].
+pub fn eigenvalues_real(a: &Mat<f64>) -> Result<Vec<c64>, AeroError> {
     if a.nrows() != a.ncols() {
-        return Err(UnsteadyAeroError::SizeMismatch {
+        return Err(AeroError::SizeMismatch {
             what: "state matrix (must be square)",
             index: 0,
             expected: (a.nrows(), a.nrows()),
@@ -617,7 +616,7 @@ pub fn eigenvalues_real(a: &Mat<f64>) -> Result<Vec<c64>, UnsteadyAeroError> {
         });
     }
     if !all_finite(a.as_ref()) {
-        return Err(UnsteadyAeroError::NonFinite {
+        return Err(AeroError::NonFinite {
             what: "state matrix",
             index: 0,
         });
@@ -625,7 +624,7 @@ pub fn eigenvalues_real(a: &Mat<f64>) -> Result<Vec<c64>, UnsteadyAeroError> {
     if a.nrows() == 0 {
         return Ok(Vec::new());
     }
-    a.eigenvalues().map_err(|_| UnsteadyAeroError::EigenFailed {
+    a.eigenvalues().map_err(|_| AeroError::EigenFailed {
         what: "state matrix",
     })
 }
@@ -680,7 +679,7 @@ pub fn eigenvalue_product_sign(ev: &[c64]) -> i32 {
 /// report the reduced frequency.
 ///
 /// # Errors
-/// Errors of `system`, eigenvalue errors, [`UnsteadyAeroError::NoCrossing`]
+/// Errors of `system`, eigenvalue errors, [`AeroError::NoCrossing`]
 /// (also if the first speed is already flutter-unstable).
 pub fn state_space_critical_speed<F>(
     system: F,
@@ -688,13 +687,13 @@ pub fn state_space_critical_speed<F>(
     kind: InstabilityKind,
     b: f64,
     speed_tol: f64,
-) -> Result<FlutterPoint, UnsteadyAeroError>
+) -> Result<FlutterPoint, AeroError>
 where
-    F: Fn(f64) -> Result<Mat<f64>, UnsteadyAeroError>,
+    F: Fn(f64) -> Result<Mat<f64>, AeroError>,
 {
     check_speeds(speeds)?;
     if !(speed_tol.is_finite() && speed_tol > 0.0) {
-        return Err(UnsteadyAeroError::InvalidParameter {
+        return Err(AeroError::InvalidParameter {
             name: "speed_tol",
             value: speed_tol,
             reason: "must be finite and positive",
@@ -702,7 +701,7 @@ where
     }
     let reference_sign = eigenvalue_product_sign(&eigenvalues_real(&system(speeds[0])?)?);
     // Returns (unstable, eigenvalues, index of the critical eigenvalue).
-    let classify = |u: f64| -> Result<(bool, Vec<c64>, Option<usize>), UnsteadyAeroError> {
+    let classify = |u: f64| -> Result<(bool, Vec<c64>, Option<usize>), AeroError> {
         let ev = eigenvalues_real(&system(u)?)?;
         let rad = ev.iter().fold(0.0_f64, |s, p| s.max(p.norm()));
         match kind {
@@ -725,7 +724,7 @@ where
     };
     let (mut prev_unstable, _, _) = classify(speeds[0])?;
     if prev_unstable {
-        return Err(UnsteadyAeroError::NoCrossing {
+        return Err(AeroError::NoCrossing {
             what: "stable starting speed (already unstable at the first speed)",
             u_min: speeds[0],
             u_max: speeds[speeds.len() - 1],
@@ -760,7 +759,7 @@ where
         }
         prev_unstable = now;
     }
-    Err(UnsteadyAeroError::NoCrossing {
+    Err(AeroError::NoCrossing {
         what: match kind {
             InstabilityKind::Flutter => "state-space flutter crossing",
             InstabilityKind::Divergence => "state-space divergence crossing",

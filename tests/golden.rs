@@ -201,16 +201,14 @@ fn flutter_json(r: Result<flutter::FlutterResult, flexair_core::Error>) -> Value
     }
 }
 
+/// The transport with the pitch-rate feedback `q_damper` (elevator += gain * cockpit q).
 fn with_law(a: &LoadedAircraft, gain: f64) -> LoadedAircraft {
     let mut s = a.source.clone();
-    s.spec.control_laws.push(ControlLawSpec {
-        name: "q_damper".into(),
-        output: "cockpit_gyro.q".into(),
-        command: "elevator".into(),
-        gain,
-        numerator: None,
-        denominator: None,
-    });
+    let law: ControlLawSpec = serde_json::from_value(json!({
+        "name": "q_damper", "output": "cockpit_gyro.q", "command": "elevator", "gain": gain,
+    }))
+    .unwrap();
+    s.spec.control_laws.push(law);
     flutter::rebuild(s).unwrap()
 }
 
@@ -218,47 +216,52 @@ fn one_thread(o: FlutterOptions) -> FlutterOptions {
     FlutterOptions { threads: 1, ..o }
 }
 
+/// An airspeed sweep over `from..=to` by `step`.
+fn speeds(a: &LoadedAircraft, (from, to, step): (f64, f64, f64), o: &FlutterOptions) -> Value {
+    flutter_json(flutter::sweep(
+        a,
+        &SweepParameter::Airspeed,
+        &range(from, to, step),
+        o,
+    ))
+}
+
+/// A sweep of the gain of `law` at `airspeed` over `from..=to` by `step`.
+fn gains(
+    a: &LoadedAircraft,
+    law: &str,
+    airspeed: f64,
+    r: (f64, f64, f64),
+    o: &FlutterOptions,
+) -> Value {
+    let p = SweepParameter::Gain {
+        law: law.into(),
+        airspeed,
+    };
+    flutter_json(flutter::sweep(a, &p, &range(r.0, r.1, r.2), o))
+}
+
 fn flutter_records(name: &str, a: &LoadedAircraft) -> Value {
     let mut out = serde_json::Map::new();
     match name {
         "transport" => {
             let free = one_thread(FlutterOptions::at_altitude(10_000.0));
-            let speeds = range(170.0, 265.0, 15.0);
-            out.insert(
-                "open_free".into(),
-                flutter_json(flutter::sweep(a, &SweepParameter::Airspeed, &speeds, &free)),
-            );
+            out.insert("open_free".into(), speeds(a, (170.0, 265.0, 15.0), &free));
             let clamped = FlutterOptions {
                 clamped: true,
                 ..free.clone()
             };
             out.insert(
                 "open_clamped".into(),
-                flutter_json(flutter::sweep(
-                    a,
-                    &SweepParameter::Airspeed,
-                    &range(100.0, 600.0, 50.0),
-                    &clamped,
-                )),
+                speeds(a, (100.0, 600.0, 50.0), &clamped),
             );
             let closed = with_law(a, 0.9);
             out.insert(
                 "closed_free".into(),
-                flutter_json(flutter::sweep(
-                    &closed,
-                    &SweepParameter::Airspeed,
-                    &range(170.0, 265.0, 5.0),
-                    &free,
-                )),
+                speeds(&closed, (170.0, 265.0, 5.0), &free),
             );
-            let p = SweepParameter::Gain {
-                law: "q_damper".into(),
-                airspeed: 240.0,
-            };
-            out.insert(
-                "gain".into(),
-                flutter_json(flutter::sweep(&closed, &p, &range(0.0, 3.0, 0.5), &free)),
-            );
+            let g = gains(&closed, "q_damper", 240.0, (0.0, 3.0, 0.5), &free);
+            out.insert("gain".into(), g);
         }
         "typical_section" => {
             let clamped = one_thread(FlutterOptions {
@@ -316,36 +319,14 @@ fn flutter_records(name: &str, a: &LoadedAircraft) -> Value {
                     eigensolver: es,
                     ..base.clone()
                 };
-                out.insert(
-                    tag.into(),
-                    flutter_json(flutter::sweep(
-                        a,
-                        &SweepParameter::Airspeed,
-                        &range(50.0, 150.0, 10.0),
-                        &o,
-                    )),
-                );
+                out.insert(tag.into(), speeds(a, (50.0, 150.0, 10.0), &o));
             }
         }
         "features_qs" => {
             let free = one_thread(FlutterOptions::at_altitude(3000.0));
-            out.insert(
-                "free".into(),
-                flutter_json(flutter::sweep(
-                    a,
-                    &SweepParameter::Airspeed,
-                    &range(90.0, 130.0, 10.0),
-                    &free,
-                )),
-            );
-            let p = SweepParameter::Gain {
-                law: "pitch_damper".into(),
-                airspeed: 100.0,
-            };
-            out.insert(
-                "gain".into(),
-                flutter_json(flutter::sweep(a, &p, &range(-0.2, 0.4, 0.2), &free)),
-            );
+            out.insert("free".into(), speeds(a, (90.0, 130.0, 10.0), &free));
+            let g = gains(a, "pitch_damper", 100.0, (-0.2, 0.4, 0.2), &free);
+            out.insert("gain".into(), g);
         }
         _ => {}
     }

@@ -60,6 +60,22 @@ pub(crate) fn all_finite_c(m: MatRef<'_, c64>) -> bool {
         .all(|j| (0..m.nrows()).all(|i| m[(i, j)].re.is_finite() && m[(i, j)].im.is_finite()))
 }
 
+/// `m` is `n` x `n` and finite (errors name it `what`).
+pub(crate) fn check_square(what: &'static str, m: &Mat<f64>, n: usize) -> Result<(), AeroError> {
+    if (m.nrows(), m.ncols()) != (n, n) {
+        return Err(AeroError::SizeMismatch {
+            what,
+            index: 0,
+            expected: (n, n),
+            found: (m.nrows(), m.ncols()),
+        });
+    }
+    if !all_finite(m.as_ref()) {
+        return Err(AeroError::NonFinite { what, index: 0 });
+    }
+    Ok(())
+}
+
 /// Solves `a x = rhs` (real, square `a`) with full-pivot LU; error if singular.
 pub(crate) fn solve_real(
     a: MatRef<'_, f64>,

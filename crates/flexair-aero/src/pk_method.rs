@@ -65,7 +65,9 @@
 //! bisection; divergence is where a real eigenvalue passes through zero (sign
 //! change of `det A_sys`, the product of the eigenvalues).
 
-use crate::complex::{CMat, all_finite, all_finite_c, solve_complex, solve_real, to_complex};
+use crate::complex::{
+    CMat, all_finite, all_finite_c, check_square, solve_complex, solve_real, to_complex,
+};
 use crate::error::AeroError;
 use crate::rfa::{RationalAero, check_speed_and_length};
 use faer::{Mat, c64};
@@ -125,17 +127,7 @@ impl StructuralModel {
             list.push(("damping matrix", c));
         }
         for (what, m) in list {
-            if (m.nrows(), m.ncols()) != (n, n) {
-                return Err(AeroError::SizeMismatch {
-                    what,
-                    index: 0,
-                    expected: (n, n),
-                    found: (m.nrows(), m.ncols()),
-                });
-            }
-            if !all_finite(m.as_ref()) {
-                return Err(AeroError::NonFinite { what, index: 0 });
-            }
+            check_square(what, m, n)?;
         }
         Ok(())
     }
@@ -547,17 +539,7 @@ pub fn aeroelastic_state_matrix(
     let lag = aero.lag_state_space(u, b)?;
     lag.validate(n, n)?;
     for (what, m) in [("A0", aero.a0()), ("A1", aero.a1()), ("A2", aero.a2())] {
-        if (m.nrows(), m.ncols()) != (n, n) {
-            return Err(AeroError::SizeMismatch {
-                what,
-                index: 0,
-                expected: (n, n),
-                found: (m.nrows(), m.ncols()),
-            });
-        }
-        if !all_finite(m.as_ref()) {
-            return Err(AeroError::NonFinite { what, index: 0 });
-        }
+        check_square(what, m, n)?;
     }
     let nl = lag.n_states();
     let qd = 0.5 * rho * u * u;

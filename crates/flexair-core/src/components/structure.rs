@@ -182,9 +182,7 @@ impl Structure {
                 &s.residualized,
                 &mut w.jac,
             );
-            model
-                .aero
-                .quasi_static_stiffness(st, aero, &s.residualized, &mut w.jac);
+            model.aero.stiffness(st, aero, &s.residualized, &mut w.jac);
             if !solve_in_place(&mut w.jac, nr, &mut w.rhs) {
                 return it;
             }
@@ -218,8 +216,7 @@ fn quasi_static_loads(model: &Model, st: &mut EvalState, aero: &mut dyn Scratch,
     out.clear();
     st.points
         .update(&model.structure.points, &st.eta, &st.eta_dot);
-    let mut rigid = Default::default();
-    model.aero.quasi_static(st, aero, &mut rigid, &mut out.q);
+    model.aero.quasi_static(st, aero, out);
     model.propulsion.point_loads(model, st, out);
 }
 

@@ -24,6 +24,7 @@ pub use eom::QUAT_GAIN;
 pub use kinematics::{dcm_from_quat, euler_from_dcm, quat_from_euler};
 
 use crate::components::Scratch;
+use crate::components::aero::AeroIo;
 use crate::components::structure::{ModeRole, ResidualWork, Structure};
 use crate::dynamics::kinematics::{PointKinematics, PointNeed};
 use crate::dynamics::loads::Loads;
@@ -326,10 +327,12 @@ impl Work {
 
         // Loads.
         let lags = model.aero.structure().states.clone();
-        let (xa, dxa) = (&x[lags.clone()], &mut dx[lags]);
-        let l = &mut self.loads;
-        let (aero_loads, q) = (&mut l.sources[Loads::AERO], &mut l.q);
-        model.aero.elastic(st, aero, xa, aero_loads, q, dxa);
+        let io = AeroIo {
+            x: &x[lags.clone()],
+            dx: &mut dx[lags],
+            loads: &mut self.loads,
+        };
+        model.aero.elastic(st, aero, io);
         model.propulsion.point_loads(model, st, &mut self.loads);
         for (c, s) in model.components.iter().zip(self.components.iter_mut()) {
             c.evaluate(model, st, &st.u_eff, x, dx, &mut self.loads, s.as_mut());

@@ -3,10 +3,10 @@
 
 use super::gaf::{Gaf, GafWork, Lag};
 use super::rigid::RigidAero;
-use super::{AeroModel, AeroStructure};
+use super::{AeroIo, AeroModel, AeroStructure};
 use crate::components::Scratch;
 use crate::components::structure::Structure;
-use crate::dynamics::loads::SourceLoads;
+use crate::dynamics::loads::{Loads, SourceLoads};
 use crate::dynamics::state::EvalState;
 use crate::model::var;
 
@@ -103,42 +103,22 @@ impl AeroModel for BuildUpGaf {
     }
 
     #[inline]
-    fn quasi_static(
-        &self,
-        st: &EvalState,
-        s: &mut dyn Scratch,
-        rigid: &mut SourceLoads,
-        q: &mut [f64],
-    ) {
+    fn quasi_static(&self, st: &EvalState, s: &mut dyn Scratch, loads: &mut Loads) {
         if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_mut()) {
-            g.quasi_static(st, w, rigid, q);
+            g.quasi_static(st, w, loads);
         }
     }
 
-    fn quasi_static_stiffness(
-        &self,
-        st: &EvalState,
-        s: &mut dyn Scratch,
-        modes: &[usize],
-        jac: &mut [f64],
-    ) {
+    fn stiffness(&self, st: &EvalState, s: &mut dyn Scratch, modes: &[usize], jac: &mut [f64]) {
         if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_ref()) {
             g.subtract_stiffness(st, w, modes, jac);
         }
     }
 
     #[inline]
-    fn elastic(
-        &self,
-        st: &EvalState,
-        s: &mut dyn Scratch,
-        xa: &[f64],
-        loads: &mut SourceLoads,
-        q: &mut [f64],
-        dxa: &mut [f64],
-    ) {
+    fn elastic(&self, st: &EvalState, s: &mut dyn Scratch, io: AeroIo) {
         if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_mut()) {
-            g.elastic(&self.stiffness, st, w, xa, loads, q, dxa);
+            g.elastic(&self.stiffness, st, w, io);
         }
     }
 

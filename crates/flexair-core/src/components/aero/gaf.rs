@@ -21,7 +21,8 @@
 //! effect, so the rigid rows subtract A0_RF eta_s, with eta_s the quasi-static deflection
 //! (K - qbar A0_FF) eta_s = qbar A0_F,rigid xi under the current rigid and control inputs.
 
-use crate::dynamics::loads::SourceLoads;
+use super::AeroIo;
+use crate::dynamics::loads::{Loads, SourceLoads};
 use crate::dynamics::state::EvalState;
 use crate::model::var;
 use crate::small_linalg::solve_in_place;
@@ -260,26 +261,21 @@ impl Gaf {
         bv
     }
 
-    /// Rows of the product into rigid loads and generalized forces.
+    /// Rows of the product into the aerodynamic loads and the generalized forces.
     #[inline]
-    fn distribute(&self, out: &[f64], rigid: &mut SourceLoads, q: &mut [f64]) {
+    fn distribute(&self, out: &[f64], loads: &mut Loads) {
+        let rigid = &mut loads.sources[Loads::AERO];
         for (r, row) in self.rows.iter().enumerate() {
             match *row {
                 GafRow::Force(i) => rigid.force[i] += out[r],
                 GafRow::Moment(i) => rigid.moment[i] += out[r],
-                GafRow::Mode(k) => q[k] += out[r],
+                GafRow::Mode(k) => loads.q[k] += out[r],
             }
         }
     }
 
     /// Quasi-static rows qbar A0 xi (no rates, no lags).
-    pub fn quasi_static(
-        &self,
-        st: &EvalState,
-        w: &mut GafWork,
-        rigid: &mut SourceLoads,
-        q: &mut [f64],
-    ) {
+    pub fn quasi_static(&self, st: &EvalState, w: &mut GafWork, loads: &mut Loads) {
         self.inputs(st, w, true);
         let qbar = st.air.qbar;
         let nc = self.cols.len();
@@ -291,7 +287,24 @@ impl Gaf {
                     .gemv_leading(nc, &w.xi, wi * qbar, true, &mut w.out);
             }
         }
-        self.distribute(&w.out, rigid, q);
+        self.distribute(&w.out, loads);
+    }
+
+    /// `f(a, b, r, c)` for every entry (r, c) with a modal row and a modal column whose modes
+    /// are `modes[a]` and `modes[b]`.
+    fn modal_block(&self, modes: &[usize], mut f: impl FnMut(usize, usize, usize, usize)) {
+        for (r, row) in self.rows.iter().enumerate() {
+            let GafRow::Mode(kr) = *row else { continue };
+            let Some(a) = modes.iter().position(|&k| k == kr) else {
+                continue;
+            };
+            for (c, col) in self.cols.iter().enumerate() {
+                let GafCol::Mode(kc) = *col else { continue };
+                if let Some(b) = modes.iter().position(|&k| k == kc) {
+                    f(a, b, r, c);
+                }
+            }
+        }
     }
 
     /// Subtract qbar A0 on the modal rows and columns `modes` from `jac`.
@@ -304,19 +317,9 @@ impl Gaf {
     ) {
         let n = modes.len();
         let qbar = st.air.qbar;
-        for (r, row) in self.rows.iter().enumerate() {
-            let GafRow::Mode(kr) = *row else { continue };
-            let Some(a) = modes.iter().position(|&k| k == kr) else {
-                continue;
-            };
-            for (c, col) in self.cols.iter().enumerate() {
-                let GafCol::Mode(kc) = *col else { continue };
-                let Some(bi) = modes.iter().position(|&k| k == kc) else {
-                    continue;
-                };
-                jac[a * n + bi] -= qbar * self.entry(0, r, c, &w.w);
-            }
-        }
+        self.modal_block(modes, |a, b, r, c| {
+            jac[a * n + b] -= qbar * self.entry(0, r, c, &w.w);
+        });
     }
 
     /// Quasi-static deflection eta_s of all kept modes under the current rigid and control
@@ -397,19 +400,9 @@ impl Gaf {
         }
     }
 
-    /// The unsteady rows with rates and lag states `lag_x` (module docs) into `rigid` and
-    /// `q`, and the lag derivatives into `dlag`; `stiffness` holds M w^2 of every kept mode.
-    #[allow(clippy::too_many_arguments)]
-    pub fn elastic(
-        &self,
-        stiffness: &[f64],
-        st: &EvalState,
-        w: &mut GafWork,
-        lag_x: &[f64],
-        rigid: &mut SourceLoads,
-        q: &mut [f64],
-        dlag: &mut [f64],
-    ) {
+    /// The unsteady rows with rates and the lag states `io.x` (module docs) into the loads,
+    /// and the lag derivatives into `io.dx`; `stiffness` holds M w^2 of every kept mode.
+    pub fn elastic(&self, stiffness: &[f64], st: &EvalState, w: &mut GafWork, io: AeroIo) {
         let qbar = st.air.qbar;
         if self.static_consistency {
             // xi of the rigid and control columns, quasi-static, for the static deflection.
@@ -419,7 +412,7 @@ impl Gaf {
         let bv = self.inputs(st, w, false);
         w.out.fill(0.0);
         // One product [A0 | A1 | lag] [xi; (b/V) xi'; lag inputs] per node.
-        self.lag_inputs(w, lag_x);
+        self.lag_inputs(w, io.x);
         let use_a2 = w.has_a2 && bv != 0.0 && w.xi_ddot.iter().any(|v| *v != 0.0);
         for &(ni, wi) in &w.w {
             if wi == 0.0 {
@@ -444,8 +437,8 @@ impl Gaf {
                 }
             }
         }
-        self.distribute(&w.out, rigid, q);
-        self.lag_derivatives(st.air.airspeed, w, dlag);
+        self.distribute(&w.out, io.loads);
+        self.lag_derivatives(st.air.airspeed, w, io.dx);
     }
 
     /// The added mass rho b^2 / 2 on the modal equations.
@@ -458,19 +451,9 @@ impl Gaf {
     pub fn added_mass(&self, st: &EvalState, w: &GafWork, modes: &[usize], mass: &mut [f64]) {
         let n = modes.len();
         let added = self.added(st);
-        for (r, row) in self.rows.iter().enumerate() {
-            let GafRow::Mode(kr) = *row else { continue };
-            let Some(a) = modes.iter().position(|&k| k == kr) else {
-                continue;
-            };
-            for (c, col) in self.cols.iter().enumerate() {
-                let GafCol::Mode(kc) = *col else { continue };
-                let Some(bi) = modes.iter().position(|&k| k == kc) else {
-                    continue;
-                };
-                mass[a * n + bi] -= added * self.entry(2, r, c, &w.w);
-            }
-        }
+        self.modal_block(modes, |a, b, r, c| {
+            mass[a * n + b] -= added * self.entry(2, r, c, &w.w);
+        });
     }
 
     /// The rigid rows' added-mass loads (rho b^2 / 2) A2_RF eta''.

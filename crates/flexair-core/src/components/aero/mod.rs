@@ -19,7 +19,7 @@ pub mod rigid;
 pub use buildup_gaf::BuildUpGaf;
 
 use crate::components::Scratch;
-use crate::dynamics::loads::SourceLoads;
+use crate::dynamics::loads::{Loads, SourceLoads};
 use crate::dynamics::state::EvalState;
 use std::ops::Range;
 
@@ -38,6 +38,17 @@ pub struct AeroStructure {
     pub diagonal: bool,
     /// The loads depend on the modal accelerations (an added mass on the modal equations).
     pub added_mass: bool,
+}
+
+/// The aerodynamic states of one evaluation, their derivatives and the loads accumulator.
+#[derive(Debug)]
+pub struct AeroIo<'a> {
+    /// Its states (its block of the state vector).
+    pub x: &'a [f64],
+    /// Their derivatives.
+    pub dx: &'a mut [f64],
+    /// The loads: the model adds to [`Loads::AERO`] and the generalized forces.
+    pub loads: &'a mut Loads,
 }
 
 /// An aerodynamic model (module docs). Implementations hold immutable data; per-evaluator
@@ -61,38 +72,17 @@ pub trait AeroModel: Send + Sync + std::fmt::Debug {
     fn begin(&self, st: &EvalState, s: &mut dyn Scratch, rigid: &mut SourceLoads) -> bool;
 
     /// The quasi-static elastic loads (no rates, no aerodynamic states) at the current
-    /// deflections and modal displacements: body parts added to `rigid`, generalized forces
-    /// added to `q` (one per kept mode).
-    fn quasi_static(
-        &self,
-        st: &EvalState,
-        s: &mut dyn Scratch,
-        rigid: &mut SourceLoads,
-        q: &mut [f64],
-    );
+    /// deflections and modal displacements, added to the aerodynamic source and the
+    /// generalized forces of `loads`.
+    fn quasi_static(&self, st: &EvalState, s: &mut dyn Scratch, loads: &mut Loads);
 
     /// Subtract d Q_k / d eta_j of [`AeroModel::quasi_static`] for k, j in `modes` from the
     /// row-major `jac` (`modes.len()` square).
-    fn quasi_static_stiffness(
-        &self,
-        st: &EvalState,
-        s: &mut dyn Scratch,
-        modes: &[usize],
-        jac: &mut [f64],
-    );
+    fn stiffness(&self, st: &EvalState, s: &mut dyn Scratch, modes: &[usize], jac: &mut [f64]);
 
-    /// The elastic loads with rates and the aerodynamic states `xa` (its block of the state
-    /// vector): body parts added to `loads`, generalized forces added to `q`; the derivatives
-    /// of its states into `dxa`.
-    fn elastic(
-        &self,
-        st: &EvalState,
-        s: &mut dyn Scratch,
-        xa: &[f64],
-        loads: &mut SourceLoads,
-        q: &mut [f64],
-        dxa: &mut [f64],
-    );
+    /// The elastic loads with rates and the aerodynamic states (added to `io.loads`), and the
+    /// derivatives of those states.
+    fn elastic(&self, st: &EvalState, s: &mut dyn Scratch, io: AeroIo);
 
     /// Subtract the added mass on the dynamic modes `modes` from the row-major modal mass
     /// matrix `mass` (`modes.len()` square). Called only when the structure reports one.

@@ -221,16 +221,17 @@ fn check_tabulated(cx: &mut Ctx, u: &UnsteadySpec, nr: usize, nc: usize) {
     }
 }
 
-/// The Roger lag block of model `i` (lag matrices one after the other); the lag roots must
+/// One entry of `unsteady.models`, with its path.
+struct Entry<'a> {
+    u: &'a UnsteadySpec,
+    md: &'a RfaModelSpec,
+    p: &'a str,
+}
+
+/// The Roger lag block of a model (lag matrices one after the other); the lag roots must
 /// agree with those of the first model. None when the model is unusable.
-fn roger_block(
-    cx: &mut Ctx,
-    ax: &Axes,
-    u: &UnsteadySpec,
-    p: &str,
-    md: &RfaModelSpec,
-    lag: &mut Lag,
-) -> Option<Vec<f64>> {
+fn roger_block(cx: &mut Ctx, ax: &Axes, e: &Entry, lag: &mut Lag) -> Option<Vec<f64>> {
+    let (u, md, p) = (e.u, e.md, e.p);
     let (nr, nc) = (ax.nr(), ax.nc());
     let (Some(roots), Some(mats)) = (&md.lag_roots, &md.lag_matrices) else {
         cx.err(p, "a Roger model needs `lag_roots` and `lag_matrices`");
@@ -282,15 +283,9 @@ fn roger_block(
     complete.then_some(v)
 }
 
-/// The minimum-state D of model `i`; R and E must agree with those of the first model.
-fn minimum_state_block(
-    cx: &mut Ctx,
-    ax: &Axes,
-    u: &UnsteadySpec,
-    p: &str,
-    md: &RfaModelSpec,
-    lag: &mut Lag,
-) -> Option<Vec<f64>> {
+/// The minimum-state D of a model; R and E must agree with those of the first model.
+fn minimum_state_block(cx: &mut Ctx, ax: &Axes, en: &Entry, lag: &mut Lag) -> Option<Vec<f64>> {
+    let (u, md, p) = (en.u, en.md, en.p);
     let (nr, nc) = (ax.nr(), ax.nc());
     let (Some(r), Some(d), Some(e)) = (&md.r, &md.d, &md.e) else {
         cx.err(p, "a minimum-state model needs `r`, `d` and `e`");
@@ -344,9 +339,10 @@ fn unsteady_nodes(cx: &mut Ctx, ax: &Axes, u: &UnsteadySpec, lag: &mut Lag) -> V
         let Some(a) = ax.matrices(cx, &p, &md.a0, md.a1.as_ref(), md.a2.as_ref()) else {
             continue;
         };
+        let entry = Entry { u, md, p: &p };
         let lag_block = match u.kind {
-            RfaKind::Roger => roger_block(cx, ax, u, &p, md, lag),
-            RfaKind::MinimumState => minimum_state_block(cx, ax, u, &p, md, lag),
+            RfaKind::Roger => roger_block(cx, ax, &entry, lag),
+            RfaKind::MinimumState => minimum_state_block(cx, ax, &entry, lag),
         };
         let Some(lag_block) = lag_block else {
             continue;

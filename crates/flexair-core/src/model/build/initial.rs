@@ -10,33 +10,27 @@ use nalgebra::Vector3;
 /// Aerodynamic and thrust forces and moments, the generalized forces, then the loads of the
 /// registered components that apply any.
 pub(super) fn loads(st: &Structure, components: &[Installed]) -> Signals {
+    const PARTS: [(&str, &str); 6] = [
+        ("fx", "N"),
+        ("fy", "N"),
+        ("fz", "N"),
+        ("mx", "N m"),
+        ("my", "N m"),
+        ("mz", "N m"),
+    ];
     let mut loads = Signals::default();
-    for src in ["aero", "thrust"] {
-        for (n, u) in [
-            ("fx", "N"),
-            ("fy", "N"),
-            ("fz", "N"),
-            ("mx", "N m"),
-            ("my", "N m"),
-            ("mz", "N m"),
-        ] {
+    let push = |loads: &mut Signals, src: &str| {
+        for (n, u) in PARTS {
             loads.push(format!("{src}.{n}"), u);
         }
-    }
+    };
+    push(&mut loads, "aero");
+    push(&mut loads, "thrust");
     for m in &st.modes {
         loads.push(format!("Q.{}", m.name), "N");
     }
     for c in components.iter().filter(|c| c.load_source.is_some()) {
-        for (n, u) in [
-            ("fx", "N"),
-            ("fy", "N"),
-            ("fz", "N"),
-            ("mx", "N m"),
-            ("my", "N m"),
-            ("mz", "N m"),
-        ] {
-            loads.push(format!("{}.{n}", c.component.name()), u);
-        }
+        push(&mut loads, c.component.name());
     }
     loads
 }

@@ -84,10 +84,20 @@ def test_from_dict_errors_carry_paths(small_text):
         flexair.Aircraft.from_dict(d)
     paths = {x["path"] for x in e.value.diagnostics}
     assert "modes[0].frequncy_hz" in paths and e.value.file == "<dict>"
-    assert all(x["line"] > 0 for x in e.value.diagnostics)
+    # The dict goes straight to the typed spec: no line of an internal text, the dict path.
+    assert all(x["line"] == 0 for x in e.value.diagnostics)
+    assert "<dict>: modes[0].frequncy_hz" in str(e.value)
+    d = tomllib.loads(small_text)
+    d["modes"][0]["frequency_hz"] = 0.0
+    with pytest.raises(flexair.ConfigError, match=r"<dict>: modes\[0\].frequency_hz: expected a positive"):
+        flexair.Aircraft.from_dict(d)
     d = tomllib.loads(small_text)
     d["reference"]["chord_m"] = float("nan")
-    with pytest.raises(flexair.InputError, match="aircraft dict"):
+    with pytest.raises(flexair.InputError, match=r"aircraft dict: reference.chord_m"):
+        flexair.Aircraft.from_dict(d)
+    d = tomllib.loads(small_text)
+    d["mass"]["mass_kg"] = 10**30
+    with pytest.raises(flexair.InputError, match=r"aircraft dict: mass.mass_kg: integer .* out of range"):
         flexair.Aircraft.from_dict(d)
     d = tomllib.loads(small_text)
     d["mass"]["mass_kg"] = np.float64(5000.0)  # numpy scalars are fine

@@ -112,7 +112,7 @@ pub fn print_modes(modes: &[ModeInfo]) {
 pub fn run(a: LinearizeArgs) -> Result<(), Error> {
     let loaded = flexair_core::load_aircraft(&a.file)?;
     let m = loaded.model.clone();
-    let req = a.target.request(m.initial.airspeed, -m.initial.pos_n.z)?;
+    let req = a.target.targets().request(&m)?;
     let mut eval = Evaluator::new(m.clone());
     let op = trim(&mut eval, &req, &TrimSettings::default(), None)?;
     let lin = linearize(&mut eval, &op.x, &op.u)?;

@@ -2,13 +2,11 @@
 
 use clap::Args;
 use flexair_core::Error;
-use flexair_core::dynamics::Evaluator;
-use flexair_core::integrate::SolverSettings;
-use flexair_core::log::{LogInfo, McapLogger, ThreadedLogger};
 use flexair_core::model::out;
+use flexair_core::run::{LogTarget, SimulationJob, Start};
 use flexair_core::sim::scenario::ScenarioSpec;
-use flexair_core::sim::{Schedule, Simulator, run as run_sim, schedule::parse_cli_signal};
-use flexair_core::spec::load::{Format, read_file};
+use flexair_core::sim::schedule::parse_cli_signal;
+use flexair_core::spec::load::read_file;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
@@ -62,116 +60,75 @@ pub struct SimulateArgs {
     pub quiet: bool,
 }
 
-pub fn run(a: SimulateArgs) -> Result<(), Error> {
-    let loaded = flexair_core::load_aircraft(&a.file)?;
-    let model = loaded.model.clone();
+/// The job of the flags: the scenario's settings with the flags over them.
+fn job(a: &SimulateArgs) -> Result<SimulationJob, Error> {
     let scenario = match &a.scenario {
         Some(p) => read_file::<ScenarioSpec>(p)?.spec,
-        None => ScenarioSpec {
-            simulation: Default::default(),
-            environment: Default::default(),
-            inputs: vec![],
-        },
+        None => ScenarioSpec::default(),
     };
-    let duration = a.duration.unwrap_or(scenario.simulation.duration_s);
-    let dt = a.dt.unwrap_or(scenario.simulation.dt_s);
-    let solver = a
-        .solver
-        .clone()
-        .unwrap_or(scenario.simulation.solver.clone());
-    let log_every = a.log_every.unwrap_or(scenario.simulation.log_every);
-    let mut settings = SolverSettings::default();
-    if let Some(r) = a.rtol {
-        settings.rtol = r;
-    }
-    if let Some(t) = a.atol {
-        settings.atol = t;
-    }
-    let mut specs = scenario.inputs.clone();
-    for s in &a.inputs {
-        specs.push(parse_cli_signal(s)?);
-    }
-    let schedule = Schedule::build(&specs, &model.inputs.names(), "inputs").map_err(|errs| {
-        Error::invalid(
-            "input schedule",
-            errs.into_iter()
-                .map(|(p, m)| format!("{p}: {m}"))
-                .collect::<Vec<_>>()
-                .join("; "),
-        )
-    })?;
-    let mut eval = Evaluator::new(model.clone());
-    let wind = match &a.wind {
-        Some(w) if w.len() == 3 => [w[0], w[1], w[2]],
+    let wind_n = match &a.wind {
+        Some(w) if w.len() == 3 => Some([w[0], w[1], w[2]]),
         Some(w) => {
             return Err(Error::invalid(
                 "--wind",
                 format!("expected three components N,E,D in m/s, found {}", w.len()),
             ));
         }
-        None => scenario.environment.wind_n_m_s,
-    };
-    eval.env.wind_n = wind.into();
-    let (x0, base) = if a.trim || a.target.given() {
-        let req = a
-            .target
-            .request(model.initial.airspeed, -model.initial.pos_n.z)?;
-        let op = flexair_core::trim::trim(&mut eval, &req, &Default::default(), None)?;
-        if !a.quiet && !a.json {
-            say!(
-                "trimmed in {} iterations (residual {:.1e}): alpha {:.3} deg, theta {:.3} deg",
-                op.iterations,
-                op.residual_norm,
-                op.y[out::ALPHA].to_degrees(),
-                op.y[out::THETA].to_degrees()
-            );
-        }
-        (op.x, op.u)
-    } else {
-        (eval.initial_state(), model.initial.inputs.clone())
-    };
-    let mut sim = Simulator::new(eval, x0, dt, &solver, &settings)?;
-
-    let mut logger = match &a.log {
-        Some(p) => {
-            let mut info = LogInfo {
-                aircraft_name: a
-                    .file
-                    .file_name()
-                    .map(|s| s.to_string_lossy().to_string())
-                    .unwrap_or_default(),
-                aircraft_text: loaded.source.source.clone(),
-                aircraft_media_type: match loaded.source.format {
-                    Format::Toml => "application/toml".into(),
-                    Format::Yaml => "application/yaml".into(),
-                },
-                ..Default::default()
-            };
-            info.metadata.insert("solver".into(), solver.clone());
-            info.metadata.insert("dt_s".into(), dt.to_string());
-            info.metadata
-                .insert("duration_s".into(), duration.to_string());
-            info.metadata
-                .insert("log_every".into(), log_every.to_string());
-            info.metadata
-                .insert("rtol".into(), settings.rtol.to_string());
-            info.metadata
-                .insert("atol".into(), settings.atol.to_string());
-            info.metadata.insert(
-                "command_line".into(),
-                std::env::args().collect::<Vec<_>>().join(" "),
-            );
-            info.metadata
-                .insert("aircraft_file".into(), a.file.display().to_string());
-            Some(ThreadedLogger::new(
-                McapLogger::create(p, &model, &info)?,
-                &model,
-            ))
-        }
         None => None,
     };
+    let inputs = a
+        .inputs
+        .iter()
+        .map(|s| parse_cli_signal(s))
+        .collect::<Result<_, _>>()?;
+    let start = if a.trim || a.target.given() {
+        Start::Trim(a.target.targets())
+    } else {
+        Start::Initial
+    };
+    let log = a.log.as_ref().map(|p| LogTarget {
+        path: p.clone(),
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        aircraft_file: a.file.display().to_string(),
+        attachment_name: a
+            .file
+            .file_name()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default(),
+    });
+    Ok(SimulationJob {
+        scenario,
+        duration: a.duration,
+        dt: a.dt,
+        solver: a.solver.clone(),
+        rtol: a.rtol,
+        atol: a.atol,
+        log_every: a.log_every,
+        inputs,
+        wind_n,
+        start,
+        log,
+    })
+}
 
-    let n_steps = (duration / dt).ceil() as u64;
+pub fn run(a: SimulateArgs) -> Result<(), Error> {
+    let loaded = flexair_core::load_aircraft(&a.file)?;
+    let model = loaded.model.clone();
+    let prepared = flexair_core::run::prepare(&loaded, &job(&a)?)?;
+    if let Some(op) = &prepared.trim
+        && !a.quiet
+        && !a.json
+    {
+        say!(
+            "trimmed in {} iterations (residual {:.1e}): alpha {:.3} deg, theta {:.3} deg",
+            op.iterations,
+            op.residual_norm,
+            op.y[out::ALPHA].to_degrees(),
+            op.y[out::THETA].to_degrees()
+        );
+    }
+    let (solver, dt, log_every) = (prepared.solver.clone(), prepared.dt, prepared.log_every);
+    let n_steps = prepared.n_steps();
     let bar = if !a.quiet && n_steps >= 20_000 {
         let b = ProgressBar::new(n_steps);
         b.set_style(
@@ -183,38 +140,31 @@ pub fn run(a: SimulateArgs) -> Result<(), Error> {
         None
     };
     let mut k = 0u64;
-    let summary = run_sim(&mut sim, duration, &base, &schedule, log_every, &mut |s| {
-        if let Some(l) = logger.as_mut() {
-            l.log(s)?;
-        }
-        k += log_every as u64;
-        if let Some(b) = &bar
-            && k % 1000 < log_every as u64
-        {
-            b.set_position(k.min(n_steps));
-        }
-        Ok(())
-    })?;
+    let outcome = prepared.execute::<Error>(
+        None,
+        &mut |_| {
+            k += log_every as u64;
+            if let Some(b) = &bar
+                && k % 1000 < log_every as u64
+            {
+                b.set_position(k.min(n_steps));
+            }
+            Ok(())
+        },
+        None,
+    )?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    if let Some(l) = logger {
-        let mut l = l.join()?;
-        l.set_metadata(
-            "stats",
-            serde_json::to_string(&summary.stats).unwrap_or_default(),
-        );
-        l.set_metadata("wall_time_s", summary.wall_time_s.to_string());
-        l.finish()?;
-    }
-    let y = sim.outputs();
+    let summary = outcome.summary;
+    let y = &outcome.outputs;
     if a.json {
         let mut final_outputs = serde_json::Map::new();
         for (s, v) in model.outputs.signals.iter().zip(y) {
             final_outputs.insert(s.name.clone(), serde_json::json!(v));
         }
         let mut final_state = serde_json::Map::new();
-        for (s, v) in model.states.signals.iter().zip(sim.state()) {
+        for (s, v) in model.states.signals.iter().zip(&outcome.state) {
             final_state.insert(s.name.clone(), serde_json::json!(v));
         }
         let j = serde_json::json!({

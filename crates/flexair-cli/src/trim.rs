@@ -65,7 +65,7 @@ pub fn print_log(log: &[flexair_core::trim::IterationLog]) {
 pub fn run(a: TrimArgs) -> Result<(), Error> {
     let loaded = flexair_core::load_aircraft(&a.file)?;
     let m = loaded.model.clone();
-    let req = a.target.request(m.initial.airspeed, -m.initial.pos_n.z)?;
+    let req = a.target.targets().request(&m)?;
     let mut eval = Evaluator::new(m.clone());
     match trim(&mut eval, &req, &TrimSettings::default(), None) {
         Ok(op) => {

@@ -1,8 +1,7 @@
 //! Trim target flags shared by `trim`, `linearize`, `simulate --trim` and `flutter`.
 
 use clap::Args;
-use flexair_core::Error;
-use flexair_core::trim::{Maneuver, SpeedTarget, TrimRequest};
+use flexair_core::run::TrimTargets;
 
 #[derive(Debug, Clone, Args)]
 pub struct TrimFlags {
@@ -41,36 +40,22 @@ pub struct TrimFlags {
 impl TrimFlags {
     /// Whether any speed was given.
     pub fn given(&self) -> bool {
-        self.airspeed.is_some() || self.eas.is_some() || self.mach.is_some()
+        self.targets().has_speed()
     }
 
-    /// The trim request; speed and altitude default to the file's initial condition.
-    pub fn request(&self, default_speed: f64, default_altitude: f64) -> Result<TrimRequest, Error> {
-        let speed = match (self.airspeed, self.eas, self.mach) {
-            (Some(v), _, _) => SpeedTarget::True(v),
-            (_, Some(v), _) => SpeedTarget::Equivalent(v),
-            (_, _, Some(m)) => SpeedTarget::Mach(m),
-            _ => SpeedTarget::True(default_speed),
-        };
-        let maneuver = if let Some(b) = self.bank_deg {
-            Maneuver::Bank(b.to_radians())
-        } else if let Some(r) = self.turn_rate_deg_s {
-            Maneuver::TurnRate(r.to_radians())
-        } else if let Some(n) = self.load_factor {
-            Maneuver::LoadFactor(n)
-        } else if let Some(b) = self.sideslip_deg {
-            Maneuver::Sideslip(b.to_radians())
-        } else {
-            Maneuver::WingsLevel
-        };
-        let req = TrimRequest {
-            speed,
-            altitude: self.altitude.unwrap_or(default_altitude),
-            gamma: self.gamma_deg.to_radians(),
-            maneuver,
-            heading: self.heading_deg.to_radians(),
-        };
-        req.validate()?;
-        Ok(req)
+    /// The targets for the core's run layer.
+    pub fn targets(&self) -> TrimTargets {
+        TrimTargets {
+            airspeed: self.airspeed,
+            eas: self.eas,
+            mach: self.mach,
+            altitude: self.altitude,
+            gamma_deg: self.gamma_deg,
+            bank_deg: self.bank_deg,
+            turn_rate_deg_s: self.turn_rate_deg_s,
+            load_factor: self.load_factor,
+            sideslip_deg: self.sideslip_deg,
+            heading_deg: self.heading_deg,
+        }
     }
 }

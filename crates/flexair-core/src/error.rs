@@ -19,7 +19,12 @@ pub struct Diagnostic {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}: ", self.file, self.line, self.column)?;
+        // Without a position (a dict, an unlocatable value) the field path says where.
+        if self.line == 0 {
+            write!(f, "{}: ", self.file)?;
+        } else {
+            write!(f, "{}:{}:{}: ", self.file, self.line, self.column)?;
+        }
         if !self.path.is_empty() {
             write!(f, "{}: ", self.path)?;
         }
@@ -151,6 +156,12 @@ pub enum Error {
     /// Trim failed; the diagnosis says why.
     #[error("{0}")]
     Trim(Box<crate::trim::TrimFailure>),
+    /// The run was stopped from outside (a signal, a keyboard interrupt).
+    #[error("interrupted at t = {time:.6} s")]
+    Interrupted {
+        /// Simulation time reached.
+        time: f64,
+    },
     /// Writing the MCAP log failed.
     #[error("log {path}: {message}")]
     Log {

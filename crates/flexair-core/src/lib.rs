@@ -18,6 +18,7 @@ pub mod log;
 pub mod model;
 pub mod ode;
 pub mod plot;
+pub mod run;
 pub mod sim;
 pub mod small_linalg;
 pub mod spec;
@@ -51,6 +52,16 @@ pub fn load_aircraft_with(
 ) -> Result<LoadedAircraft, Error> {
     let source = spec::load::read_aircraft(path)?;
     let model = Arc::new(model::build_with(&source, registry)?);
+    Ok(LoadedAircraft { model, source })
+}
+
+/// Load and validate an aircraft given as a value with the file's structure (a Python dict,
+/// say): errors name the field path; `name` is used in messages, and the value is kept (as
+/// pretty JSON) as the source attached to logs.
+pub fn load_aircraft_value(name: &str, value: &serde_json::Value) -> Result<LoadedAircraft, Error> {
+    let text = serde_json::to_string_pretty(value).unwrap_or_default();
+    let source = spec::load::from_value(name, value, text, spec::load::Format::Yaml)?;
+    let model = Arc::new(model::build(&source)?);
     Ok(LoadedAircraft { model, source })
 }
 

@@ -1,31 +1,25 @@
 //! `flexair.Aircraft`: loading, trim, linearization and simulation, each the same core call as
 //! the corresponding CLI command (same defaults), with the GIL released.
 
-use crate::convert::{array1, json_dumps, matrix, vector};
+use crate::convert::{array1, matrix, py_to_json, vector};
 use crate::errors::{IntoPyResult, invalid, to_py_err};
 use crate::results::{PyLinearModel, PyOperatingPoint, PySimResult, Recorder};
 use crate::simulator::PySimulator;
 use flexair_core::dynamics::Evaluator;
 use flexair_core::integrate::SolverSettings;
 use flexair_core::linearize::{linearize, modal_analysis};
-use flexair_core::log::{LogInfo, McapLogger, ThreadedLogger};
 use flexair_core::model::{Model, out};
-use flexair_core::sim::scenario::ScenarioSpec;
-use flexair_core::sim::schedule::parse_cli_signal;
-use flexair_core::sim::{RunSummary, Sample, Schedule, Simulator, run};
-use flexair_core::spec::load::{Format, parse_str};
-use flexair_core::trim::{Maneuver, OperatingPoint, SpeedTarget, TrimRequest, TrimSettings, trim};
+use flexair_core::run::{LogTarget, SimulationJob, Start, TrimTargets};
+use flexair_core::sim::schedule::{parse_cli_signal, spec_from_value};
+use flexair_core::sim::{InputSignalSpec, Sample, Simulator};
+use flexair_core::spec::load::Format;
+use flexair_core::trim::{OperatingPoint, TrimRequest, TrimSettings, trim};
 use flexair_core::{Error, LoadedAircraft};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 use std::path::PathBuf;
 use std::sync::Arc;
-
-/// Inputs of step k written into the buffer (which holds the previous inputs).
-type InputFn<'a> = dyn FnMut(u64, &mut Simulator, &mut [f64]) -> Result<(), Failure> + 'a;
-/// `u = f(t, y)`: writes the new inputs.
-type ControllerFn<'a> = dyn FnMut(f64, &[f64], &mut [f64]) -> Result<(), Failure> + 'a;
 
 /// A failure inside a run: a core error or an exception raised by a Python callable.
 #[derive(Debug)]
@@ -97,33 +91,49 @@ fn solver_settings(rtol: Option<f64>, atol: Option<f64>) -> SolverSettings {
     s
 }
 
-/// Initial state and base inputs: the file's initial condition (None), an operating point (its
-/// state and inputs), or a full state vector (with the file's initial inputs).
+/// Where a run starts: the file's initial condition (None), an operating point (its state and
+/// inputs, and the wind it was trimmed in), or a full state vector (with the file's initial
+/// inputs).
+fn start_of(
+    py: Python<'_>,
+    model: &Arc<Model>,
+    start: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(Start, Option<[f64; 3]>)> {
+    let Some(s) = start else {
+        return Ok((Start::Initial, None));
+    };
+    if let Ok(op) = s.cast::<PyOperatingPoint>() {
+        let op = op.get();
+        check_same_layout(py, model, &op.model)?;
+        return Ok((
+            Start::State {
+                x: op.op.x.clone(),
+                u: Some(op.op.u.clone()),
+            },
+            Some(op.wind_n),
+        ));
+    }
+    let x = vector(
+        py,
+        s,
+        "start",
+        model.n_states(),
+        "an OperatingPoint or the full state vector",
+    )?;
+    Ok((Start::State { x, u: None }, None))
+}
+
+/// Initial state and base inputs of a step-by-step simulator (as [`start_of`]).
 pub fn start_point(
     py: Python<'_>,
     model: &Arc<Model>,
     eval: &Evaluator,
     start: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
-    match start {
-        None => Ok((eval.initial_state(), model.initial.inputs.clone())),
-        Some(s) => {
-            if let Ok(op) = s.cast::<PyOperatingPoint>() {
-                let op = op.get();
-                check_same_layout(py, model, &op.model)?;
-                Ok((op.op.x.clone(), op.op.u.clone()))
-            } else {
-                let x = vector(
-                    py,
-                    s,
-                    "start",
-                    model.n_states(),
-                    "an OperatingPoint or the full state vector",
-                )?;
-                Ok((x, model.initial.inputs.clone()))
-            }
-        }
-    }
+    Ok(match start_of(py, model, start)?.0 {
+        Start::State { x, u } => (x, u.unwrap_or_else(|| model.initial.inputs.clone())),
+        _ => (eval.initial_state(), model.initial.inputs.clone()),
+    })
 }
 
 /// An operating point of another aircraft is rejected unless it has the same signals.
@@ -143,29 +153,28 @@ pub fn check_same_layout(py: Python<'_>, a: &Arc<Model>, b: &Arc<Model>) -> PyRe
     }
 }
 
-/// Where the inputs of a run come from.
-enum InputSource {
-    /// Schedule added to the base inputs: the CLI's path (`sim::run`).
-    Schedule(Schedule),
-    /// Absolute inputs per sample, row-major (n_steps + 1) x n_inputs.
-    Table(Vec<f64>),
+/// Where the inputs of a run come from besides the base inputs.
+enum Inputs {
+    /// Signals added to the base inputs (the CLI's `--input`).
+    Signals(Vec<InputSignalSpec>),
+    /// Absolute inputs per sample, (n_steps + 1) x n_inputs.
+    Table(Py<PyAny>),
     /// `u = f(t, y)` called once per step.
     Callable(Py<PyAny>),
 }
 
-/// Input signal specs in the scenario format: dicts (keys as `[[inputs]]` of a scenario file)
-/// or CLI strings `INPUT:KIND[:key=value,...]`, validated by the core exactly as the CLI does.
-fn schedule(py: Python<'_>, model: &Model, items: &[Bound<'_, PyAny>]) -> PyResult<Schedule> {
-    let mut text = String::from("{\"inputs\": [\n");
+/// Input signal specs: dicts (keys as `[[inputs]]` of a scenario file) or CLI strings
+/// `INPUT:KIND[:key=value,...]`, checked by the core exactly as the CLI's; errors name
+/// `inputs[i].FIELD`.
+fn signal_specs(py: Python<'_>, items: &[Bound<'_, PyAny>]) -> PyResult<Vec<InputSignalSpec>> {
+    let mut specs = Vec::new();
     for (i, item) in items.iter().enumerate() {
-        if i > 0 {
-            text.push_str(",\n");
-        }
         if let Ok(s) = item.cast::<PyString>() {
-            let spec = parse_cli_signal(&s.to_cow()?).py(py)?;
-            text.push_str(&serde_json::to_string(&spec).unwrap_or_default());
+            specs.push(parse_cli_signal(&s.to_cow()?).py(py)?);
         } else if item.cast::<PyDict>().is_ok() {
-            text.push_str(&json_dumps(py, item, &format!("inputs[{i}]"), true)?);
+            let what = format!("inputs[{i}]");
+            let v = py_to_json(py, item, &what)?;
+            specs.push(spec_from_value(v, &what).py(py)?);
         } else {
             return Err(invalid(
                 py,
@@ -174,144 +183,30 @@ fn schedule(py: Python<'_>, model: &Model, items: &[Bound<'_, PyAny>]) -> PyResu
             ));
         }
     }
-    text.push_str("\n]}\n");
-    let specs = parse_str::<ScenarioSpec>("<inputs>", &text, Format::Yaml)
-        .py(py)?
-        .spec
-        .inputs;
-    Schedule::build(&specs, &model.inputs.names(), "inputs")
-        .map_err(|errs| {
-            Error::invalid(
-                "input schedule",
-                errs.into_iter()
-                    .map(|(p, m)| format!("{p}: {m}"))
-                    .collect::<Vec<_>>()
-                    .join("; "),
-            )
-        })
-        .py(py)
+    Ok(specs)
 }
 
-/// Steps of a run of `duration` at `dt`, as `sim::run` counts them.
-use flexair_core::sim::n_steps;
-
-/// The loop of `sim::run` with inputs from a table or a callable instead of a schedule (the
-/// core's `run_with`).
-fn drive(
-    sim: &mut Simulator,
-    duration: f64,
-    base: &[f64],
-    sample_every: usize,
-    inputs: &mut InputFn<'_>,
-    observe: &mut dyn FnMut(&Sample) -> Result<(), Error>,
-) -> Result<RunSummary, Failure> {
-    flexair_core::sim::run_with(sim, duration, base, sample_every, inputs, &mut |s| {
-        observe(s).map_err(Failure::from)
-    })
-}
-
-/// Everything a run needs besides its inputs.
-struct RunSetup {
-    model: Arc<Model>,
-    eval: Evaluator,
-    x0: Vec<f64>,
-    base: Vec<f64>,
-    duration: f64,
-    dt: f64,
-    solver: String,
-    settings: SolverSettings,
-    log_every: usize,
-    log: Option<(PathBuf, LogInfo)>,
-}
-
-fn execute(
-    setup: RunSetup,
-    source: &InputSource,
-    callable: &mut ControllerFn<'_>,
-) -> Result<(Recorder, RunSummary), Failure> {
-    let RunSetup {
-        model,
-        eval,
-        x0,
-        base,
-        duration,
-        dt,
-        solver,
-        settings,
-        log_every,
-        log,
-    } = setup;
-    let mut sim = Simulator::new(eval, x0, dt, &solver, &settings)?;
-    let mut logger = match &log {
-        Some((p, info)) => Some(ThreadedLogger::new(
-            McapLogger::create(p, &model, info)?,
-            &model,
-        )),
-        None => None,
+/// The inputs argument of `simulate`.
+fn inputs_of(py: Python<'_>, inputs: Option<&Bound<'_, PyAny>>) -> PyResult<Inputs> {
+    let Some(i) = inputs else {
+        return Ok(Inputs::Signals(vec![]));
     };
-    let samples = (n_steps(duration, dt) / log_every.max(1) as u64).saturating_add(2);
-    let mut rec = Recorder::with_capacity(&model, samples.min(1_000_000) as usize);
-    // Ctrl-C: Python signal handlers are checked every 1000 samples (the GIL is taken briefly).
-    let mut interrupted: Option<PyErr> = None;
-    let mut count = 0u64;
-    let mut observe = |s: &Sample| -> Result<(), Error> {
-        rec.push(s)?;
-        if let Some(l) = logger.as_mut() {
-            l.log(s)?;
-        }
-        count += 1;
-        if count.is_multiple_of(1000)
-            && let Err(e) = Python::attach(|py| py.check_signals())
-        {
-            interrupted = Some(e);
-            return Err(Error::invalid("simulate", "interrupted"));
-        }
-        Ok(())
-    };
-    let n_in = model.n_inputs();
-    let outcome: Result<RunSummary, Failure> = match source {
-        InputSource::Schedule(schedule) => {
-            run(&mut sim, duration, &base, schedule, log_every, &mut observe).map_err(Failure::from)
-        }
-        InputSource::Table(table) => drive(
-            &mut sim,
-            duration,
-            &base,
-            log_every,
-            &mut |k, _, u| {
-                let k = k as usize;
-                u.copy_from_slice(&table[k * n_in..(k + 1) * n_in]);
-                Ok(())
-            },
-            &mut observe,
-        ),
-        InputSource::Callable(_) => drive(
-            &mut sim,
-            duration,
-            &base,
-            log_every,
-            &mut |_, sim, u| {
-                // Outputs at this sample with the inputs held so far, then the new inputs.
-                sim.evaluate_outputs(u)?;
-                callable(sim.time(), sim.outputs(), u)
-            },
-            &mut observe,
-        ),
-    };
-    if let Some(e) = interrupted {
-        return Err(Failure::Py(e));
+    if i.is_callable() {
+        return Ok(Inputs::Callable(i.clone().unbind()));
     }
-    let summary = outcome?;
-    if let Some(l) = logger {
-        let mut l = l.join()?;
-        l.set_metadata(
-            "stats",
-            serde_json::to_string(&summary.stats).unwrap_or_default(),
-        );
-        l.set_metadata("wall_time_s", summary.wall_time_s.to_string());
-        l.finish()?;
+    if i.cast::<PyDict>().is_ok() || i.cast::<PyString>().is_ok() {
+        return Ok(Inputs::Signals(signal_specs(py, std::slice::from_ref(i))?));
     }
-    Ok((rec, summary))
+    if i.cast::<PyList>().is_ok() || i.cast::<PyTuple>().is_ok() {
+        let items: Vec<Bound<'_, PyAny>> = i.try_iter()?.collect::<PyResult<_>>()?;
+        if items.is_empty() {
+            return Ok(Inputs::Signals(vec![]));
+        }
+        if items[0].cast::<PyDict>().is_ok() || items[0].cast::<PyString>().is_ok() {
+            return Ok(Inputs::Signals(signal_specs(py, &items)?));
+        }
+    }
+    Ok(Inputs::Table(i.clone().unbind()))
 }
 
 /// Call `f(t, y)` and write the returned inputs into `u`.
@@ -344,61 +239,6 @@ fn call_controller(
     .map_err(Failure::Py)?;
     u.copy_from_slice(&v);
     Ok(())
-}
-
-/// The trim request of the keyword arguments, as the CLI builds it from its flags: speed and
-/// altitude default to the file's initial condition.
-#[allow(clippy::too_many_arguments)]
-fn trim_request(
-    py: Python<'_>,
-    model: &Model,
-    airspeed: Option<f64>,
-    altitude: Option<f64>,
-    gamma_deg: f64,
-    bank_deg: Option<f64>,
-    turn_rate_deg_s: Option<f64>,
-    load_factor: Option<f64>,
-    sideslip_deg: Option<f64>,
-    eas: Option<f64>,
-    mach: Option<f64>,
-    heading_deg: f64,
-) -> PyResult<TrimRequest> {
-    let speed = match (airspeed, eas, mach) {
-        (Some(v), None, None) => SpeedTarget::True(v),
-        (None, Some(v), None) => SpeedTarget::Equivalent(v),
-        (None, None, Some(m)) => SpeedTarget::Mach(m),
-        (None, None, None) => SpeedTarget::True(model.initial.airspeed),
-        _ => {
-            return Err(invalid(
-                py,
-                "trim target",
-                "give at most one of airspeed, eas, mach",
-            ));
-        }
-    };
-    let maneuver = match (bank_deg, turn_rate_deg_s, load_factor, sideslip_deg) {
-        (None, None, None, None) => Maneuver::WingsLevel,
-        (Some(b), None, None, None) => Maneuver::Bank(b.to_radians()),
-        (None, Some(r), None, None) => Maneuver::TurnRate(r.to_radians()),
-        (None, None, Some(n), None) => Maneuver::LoadFactor(n),
-        (None, None, None, Some(b)) => Maneuver::Sideslip(b.to_radians()),
-        _ => {
-            return Err(invalid(
-                py,
-                "trim target",
-                "give at most one of bank_deg, turn_rate_deg_s, load_factor, sideslip_deg",
-            ));
-        }
-    };
-    let req = TrimRequest {
-        speed,
-        altitude: altitude.unwrap_or(-model.initial.pos_n.z),
-        gamma: gamma_deg.to_radians(),
-        maneuver,
-        heading: heading_deg.to_radians(),
-    };
-    req.validate().py(py)?;
-    Ok(req)
 }
 
 fn py_repr(obj: Option<&Bound<'_, PyAny>>) -> String {
@@ -458,14 +298,14 @@ impl PyAircraft {
     }
 
     /// Load and validate an aircraft given as a dict with the file's structure (as parsed from
-    /// TOML). It goes through the same loader as a file (written as JSON, read as YAML 1.2), so
-    /// errors carry field paths (`ConfigError.diagnostics[i]["path"]`).
+    /// TOML). It goes straight to the typed spec with the same checks as a file; errors carry
+    /// the dict's field paths (`ConfigError.diagnostics[i]["path"]`, no line).
     #[staticmethod]
     #[pyo3(signature = (d, name = "<dict>"))]
     fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>, name: &str) -> PyResult<Self> {
-        let text = json_dumps(py, d, "aircraft dict", true)?;
+        let value = py_to_json(py, d, "aircraft dict")?;
         let loaded = py
-            .detach(|| flexair_core::load_aircraft_str(name, &text, Format::Yaml))
+            .detach(|| flexair_core::load_aircraft_value(name, &value))
             .py(py)?;
         Ok(Self { loaded, path: None })
     }
@@ -596,20 +436,20 @@ impl PyAircraft {
         let model = Arc::clone(self.model());
         let mut eval = evaluator(py, &model, wind_n, None)?;
         let wind = [eval.env.wind_n.x, eval.env.wind_n.y, eval.env.wind_n.z];
-        let req = trim_request(
-            py,
-            &model,
+        let req = TrimTargets {
             airspeed,
+            eas,
+            mach,
             altitude,
             gamma_deg,
             bank_deg,
             turn_rate_deg_s,
             load_factor,
             sideslip_deg,
-            eas,
-            mach,
             heading_deg,
-        )?;
+        }
+        .request(&model)
+        .py(py)?;
         let op = py
             .detach(|| trim(&mut eval, &req, &TrimSettings::default(), None))
             .py(py)?;
@@ -691,109 +531,118 @@ impl PyAircraft {
         atol: Option<f64>,
     ) -> PyResult<PySimResult> {
         let model = Arc::clone(self.model());
-        let eval = evaluator(py, &model, wind_n, start)?;
-        let (x0, base) = start_point(py, &model, &eval, start)?;
-        let settings = solver_settings(rtol, atol);
-        let source = match inputs {
-            None => InputSource::Schedule(Schedule::default()),
-            Some(i) if i.is_callable() => InputSource::Callable(i.clone().unbind()),
-            Some(i) if i.cast::<PyDict>().is_ok() || i.cast::<PyString>().is_ok() => {
-                InputSource::Schedule(schedule(py, &model, std::slice::from_ref(i))?)
+        let (start_at, op_wind) = start_of(py, &model, start)?;
+        let wind = match wind_n {
+            Some(w) => {
+                let w = vector(py, w, "wind_n", 3, "north, east, down in m/s")?;
+                Some([w[0], w[1], w[2]])
             }
-            Some(i)
-                if (i.cast::<PyList>().is_ok() || i.cast::<PyTuple>().is_ok())
-                    && i.len()? > 0
-                    && i.get_item(0).is_ok_and(|f| {
-                        f.cast::<PyDict>().is_ok() || f.cast::<PyString>().is_ok()
-                    }) =>
-            {
-                let items: Vec<Bound<'_, PyAny>> = i.try_iter()?.collect::<PyResult<_>>()?;
-                InputSource::Schedule(schedule(py, &model, &items)?)
-            }
-            Some(i)
-                if (i.cast::<PyList>().is_ok() || i.cast::<PyTuple>().is_ok()) && i.len()? == 0 =>
-            {
-                InputSource::Schedule(Schedule::default())
-            }
-            Some(i) => {
-                if !(dt.is_finite() && dt > 0.0) {
-                    // Let the core report the bad step before the shape is computed from it.
-                    Simulator::new(eval.clone(), x0.clone(), dt, solver, &settings).py(py)?;
-                }
-                let rows = n_steps(duration, dt) as usize + 1;
+            None => op_wind,
+        };
+        let source = inputs_of(py, inputs)?;
+        let log_target = log.as_ref().map(|p| LogTarget {
+            path: p.clone(),
+            command_line: format!(
+                "python: flexair.Aircraft.simulate(start={}, duration={duration}, dt={dt}, solver={solver:?}, inputs={}, log={:?}, log_every={log_every}, wind_n={}, rtol={rtol:?}, atol={atol:?})",
+                py_repr(start),
+                py_repr(inputs),
+                p.display().to_string(),
+                py_repr(wind_n),
+            ),
+            aircraft_file: match &self.path {
+                Some(path) => path.display().to_string(),
+                None => self.loaded.source.file.clone(),
+            },
+            attachment_name: match &self.path {
+                Some(path) => path
+                    .file_name()
+                    .map(|s| s.to_string_lossy().to_string())
+                    .unwrap_or_default(),
+                None => format!("aircraft.{}", self.format()),
+            },
+        });
+        let job = SimulationJob {
+            duration: Some(duration),
+            dt: Some(dt),
+            solver: Some(solver.to_string()),
+            rtol,
+            atol,
+            log_every: Some(log_every),
+            inputs: match &source {
+                Inputs::Signals(s) => s.clone(),
+                _ => vec![],
+            },
+            wind_n: wind,
+            start: start_at,
+            log: log_target,
+            ..Default::default()
+        };
+        let loaded = &self.loaded;
+        let prepared = py
+            .detach(|| flexair_core::run::prepare(loaded, &job))
+            .py(py)?;
+        let n_in = model.n_inputs();
+        let table = match &source {
+            Inputs::Table(t) => {
+                let rows = prepared.n_steps() as usize + 1;
                 let hint = format!(
                     "n_steps + 1 = {rows} rows, columns {}",
                     model.inputs.names().join(", ")
                 );
-                InputSource::Table(matrix(py, i, "inputs", rows, model.n_inputs(), &hint)?)
+                Some(matrix(py, t.bind(py), "inputs", rows, n_in, &hint)?)
             }
+            _ => None,
         };
-        let log_setup = log.as_ref().map(|p| {
-            let mut info = LogInfo {
-                aircraft_name: match &self.path {
-                    Some(path) => path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default(),
-                    None => format!("aircraft.{}", self.format()),
-                },
-                aircraft_text: self.loaded.source.source.clone(),
-                aircraft_media_type: format!("application/{}", self.format()),
-                ..Default::default()
-            };
-            let md = &mut info.metadata;
-            md.insert("solver".into(), solver.to_string());
-            md.insert("dt_s".into(), dt.to_string());
-            md.insert("duration_s".into(), duration.to_string());
-            md.insert("log_every".into(), log_every.to_string());
-            md.insert("rtol".into(), settings.rtol.to_string());
-            md.insert("atol".into(), settings.atol.to_string());
-            md.insert(
-                "command_line".into(),
-                format!(
-                    "python: flexair.Aircraft.simulate(start={}, duration={duration}, dt={dt}, solver={solver:?}, inputs={}, log={:?}, log_every={log_every}, wind_n={}, rtol={rtol:?}, atol={atol:?})",
-                    py_repr(start),
-                    py_repr(inputs),
-                    p.display().to_string(),
-                    py_repr(wind_n),
-                ),
-            );
-            md.insert(
-                "aircraft_file".into(),
-                match &self.path {
-                    Some(path) => path.display().to_string(),
-                    None => self.loaded.source.file.clone(),
-                },
-            );
-            (p.clone(), info)
-        });
-        let setup = RunSetup {
-            model: Arc::clone(&model),
-            eval,
-            x0,
-            base,
-            duration,
-            dt,
-            solver: solver.to_string(),
-            settings,
-            log_every,
-            log: log_setup,
+        let samples = (prepared.n_steps() / prepared.log_every.max(1) as u64).saturating_add(2);
+        let mut rec = Recorder::with_capacity(&model, samples.min(1_000_000) as usize);
+        // Ctrl-C: Python signal handlers are checked every 1000 samples (the GIL is taken
+        // briefly); the log is finished before the exception reaches the caller.
+        let mut interrupted: Option<PyErr> = None;
+        let mut count = 0u64;
+        let mut observe = |s: &Sample| -> Result<(), Failure> {
+            rec.push(s)?;
+            count += 1;
+            if count.is_multiple_of(1000)
+                && let Err(e) = Python::attach(|py| py.check_signals())
+            {
+                interrupted = Some(e);
+                return Err(Error::Interrupted { time: s.t }.into());
+            }
+            Ok(())
         };
-        let result = match &source {
-            InputSource::Callable(f) => {
+        let (solver_name, step) = (prepared.solver.clone(), prepared.dt);
+        let result = match (&source, table) {
+            (Inputs::Callable(f), _) => {
                 let f = f.bind(py).clone();
                 let m = Arc::clone(&model);
-                execute(setup, &source, &mut |t, y, u| {
-                    call_controller(py, &f, &m, t, y, u)
-                })
+                let mut callable = |_: u64, sim: &mut Simulator, u: &mut [f64]| {
+                    // Outputs at this sample with the inputs held so far, then the new inputs.
+                    sim.evaluate_outputs(u)?;
+                    call_controller(py, &f, &m, sim.time(), sim.outputs(), u)
+                };
+                prepared.execute(Some(&mut callable), &mut observe, None)
             }
-            _ => py.detach(|| execute(setup, &source, &mut |_, _, _| Ok(()))),
+            (_, Some(table)) => py.detach(|| {
+                let mut rows = |k: u64, _: &mut Simulator, u: &mut [f64]| {
+                    let k = k as usize;
+                    u.copy_from_slice(&table[k * n_in..(k + 1) * n_in]);
+                    Ok(())
+                };
+                prepared.execute(Some(&mut rows), &mut observe, None)
+            }),
+            _ => py.detach(|| prepared.execute(None, &mut observe, None)),
         };
-        let (rec, summary) = result.map_err(|e| e.into_py(py))?;
+        if let Some(e) = interrupted {
+            return Err(e);
+        }
+        let outcome = result.map_err(|e| e.into_py(py))?;
         PySimResult::new(
             py,
             model,
             rec,
-            &summary,
-            solver.to_string(),
-            dt,
+            &outcome.summary,
+            solver_name,
+            step,
             log.map(|p| p.display().to_string()),
         )
     }

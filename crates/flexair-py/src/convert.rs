@@ -147,29 +147,106 @@ pub fn matrix(
         .unwrap_or_else(|_| a.to_vec().unwrap_or_default()))
 }
 
-/// `json.dumps(obj)` with NaN rejected and numpy scalars/arrays converted via `tolist()`.
-pub fn json_dumps(
+/// A Python value (dict with string keys, list, tuple, str, bool, int, float, None, numpy
+/// scalars and arrays) as a `serde_json::Value`, the way the core's loaders take a file's
+/// structure. Errors name the path inside `what`, e.g. `aircraft dict: modes[0].frequency_hz`.
+pub fn py_to_json(
     py: Python<'_>,
     obj: &Bound<'_, PyAny>,
     what: &str,
-    indent: bool,
-) -> PyResult<String> {
-    static DUMPS: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
-    static DEFAULT: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
-    let dumps = DUMPS.import(py, "json", "dumps")?;
-    let default = DEFAULT.import(py, "flexair._json", "default")?;
-    let kw = PyDict::new(py);
-    kw.set_item("allow_nan", false)?;
-    kw.set_item("default", default)?;
-    if indent {
-        kw.set_item("indent", 2)?;
+) -> PyResult<serde_json::Value> {
+    to_json(py, obj, what, "")
+}
+
+fn to_json(
+    py: Python<'_>,
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    path: &str,
+) -> PyResult<serde_json::Value> {
+    use pyo3::types::{PyBool, PyFloat, PyInt, PyString, PyTuple};
+    use serde_json::Value;
+    let here = || {
+        if path.is_empty() {
+            what.to_string()
+        } else {
+            format!("{what}: {path}")
+        }
+    };
+    if obj.is_none() {
+        return Ok(Value::Null);
     }
-    let s = dumps.call((obj,), Some(&kw)).map_err(|e| {
-        invalid(
+    if let Ok(b) = obj.cast::<PyBool>() {
+        return Ok(Value::Bool(b.is_true()));
+    }
+    if obj.cast::<PyInt>().is_ok() {
+        if let Ok(i) = obj.extract::<i64>() {
+            return Ok(Value::from(i));
+        }
+        return Err(invalid(
             py,
-            what,
-            format!("cannot be written as JSON: {}", e.value(py)),
-        )
-    })?;
-    s.extract::<String>()
+            here(),
+            format!(
+                "integer {} is out of range (at most 64 bits)",
+                obj.repr().map(|r| r.to_string()).unwrap_or_default()
+            ),
+        ));
+    }
+    if obj.cast::<PyFloat>().is_ok() {
+        let v: f64 = obj.extract()?;
+        return serde_json::Number::from_f64(v)
+            .map(Value::Number)
+            .ok_or_else(|| invalid(py, here(), format!("expected a finite number, found {v}")));
+    }
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(Value::String(s.to_cow()?.into_owned()));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut m = serde_json::Map::new();
+        for (k, v) in d.iter() {
+            let Ok(key) = k.cast::<PyString>() else {
+                return Err(invalid(
+                    py,
+                    here(),
+                    format!(
+                        "keys must be strings, found {}",
+                        k.repr().map(|r| r.to_string()).unwrap_or_default()
+                    ),
+                ));
+            };
+            let key = key.to_cow()?.into_owned();
+            let sub = if path.is_empty() {
+                key.clone()
+            } else {
+                format!("{path}.{key}")
+            };
+            m.insert(key, to_json(py, &v, what, &sub)?);
+        }
+        return Ok(Value::Object(m));
+    }
+    if obj.cast::<PyList>().is_ok() || obj.cast::<PyTuple>().is_ok() {
+        let mut a = Vec::new();
+        for (i, v) in obj.try_iter()?.enumerate() {
+            a.push(to_json(py, &v?, what, &format!("{path}[{i}]"))?);
+        }
+        return Ok(Value::Array(a));
+    }
+    // numpy scalars and arrays: their plain Python value.
+    if let Ok(tolist) = obj.getattr("tolist")
+        && let Ok(v) = tolist.call0()
+        && !v.is(obj)
+    {
+        return to_json(py, &v, what, path);
+    }
+    Err(invalid(
+        py,
+        here(),
+        format!(
+            "expected a dict, list, string, number, bool or None, found {}",
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ),
+    ))
 }

@@ -72,6 +72,9 @@ fn build(py: Python<'_>, e: Error) -> PyResult<PyErr> {
         | Error::TooManySteps { time, solver, .. } => {
             class(py, &SIMULATION_ERROR, "SimulationError")?.call1((message, time, solver))?
         }
+        Error::Interrupted { time } => {
+            class(py, &SIMULATION_ERROR, "SimulationError")?.call1((message, time, ""))?
+        }
         Error::InvalidArgument { .. }
         | Error::InvalidSetting { .. }
         | Error::UnknownSolver { .. }

@@ -356,6 +356,31 @@ impl Schedule {
     }
 }
 
+/// A signal spec from a value with the structure of a scenario file's `[[inputs]]` entry (a
+/// Python dict, say): a [`Error::Config`] of file `<inputs>` whose diagnostic names the field
+/// under `path`, e.g. `inputs[0].amplitude_deg`.
+pub fn spec_from_value(value: serde_json::Value, path: &str) -> Result<InputSignalSpec, Error> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let p = e.path().to_string();
+        let at = if p == "." {
+            path.to_string()
+        } else {
+            format!("{path}.{p}")
+        };
+        let file = "<inputs>".to_string();
+        Error::Config(crate::error::ConfigErrors {
+            file: file.clone(),
+            diagnostics: vec![crate::error::Diagnostic {
+                file,
+                line: 0,
+                column: 0,
+                path: at,
+                message: e.inner().to_string(),
+            }],
+        })
+    })
+}
+
 /// Parse a command-line signal `INPUT:KIND[:key=value,...]`, e.g.
 /// `elevator:doublet:start_s=1,duration_s=2,amplitude_deg=1`.
 pub fn parse_cli_signal(text: &str) -> Result<InputSignalSpec, Error> {

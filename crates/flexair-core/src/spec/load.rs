@@ -93,17 +93,44 @@ pub fn parse_str<T: DeserializeOwned + JsonSchema>(
     text: &str,
     format: Format,
 ) -> Result<Located<T>, Error> {
+    let node: Node = match format {
+        Format::Toml => tree::parse_toml(file, text),
+        Format::Yaml => tree::parse_yaml(file, text),
+    }
+    .map_err(|diagnostics| {
+        Error::Config(ConfigErrors {
+            file: file.to_string(),
+            diagnostics,
+        })
+    })?;
+    from_tree(file, node, text.to_string(), format)
+}
+
+/// `T` from a value without source text (a Python dict, say): the same schema check and
+/// typed deserialization as a file, with diagnostics that name the field path (no line).
+/// `source` is the text kept for logs (e.g. the value as TOML or JSON).
+pub fn from_value<T: DeserializeOwned + JsonSchema>(
+    file: &str,
+    value: &serde_json::Value,
+    source: String,
+    format: Format,
+) -> Result<Located<T>, Error> {
+    from_tree(file, tree::from_json(value), source, format)
+}
+
+/// Schema check and typed deserialization of a located tree.
+fn from_tree<T: DeserializeOwned + JsonSchema>(
+    file: &str,
+    node: Node,
+    source: String,
+    format: Format,
+) -> Result<Located<T>, Error> {
     let fail = |diagnostics: Vec<Diagnostic>| {
         Error::Config(ConfigErrors {
             file: file.to_string(),
             diagnostics,
         })
     };
-    let node: Node = match format {
-        Format::Toml => tree::parse_toml(file, text),
-        Format::Yaml => tree::parse_yaml(file, text),
-    }
-    .map_err(fail)?;
     let schema = serde_json::to_value(schemars::schema_for!(T)).unwrap_or(serde_json::Value::Null);
     let problems = schema_check::check(&node, &schema);
     if !problems.is_empty() {
@@ -138,7 +165,7 @@ pub fn parse_str<T: DeserializeOwned + JsonSchema>(
         spec,
         locator,
         file: file.to_string(),
-        source: text.to_string(),
+        source,
         format,
     })
 }

@@ -392,6 +392,39 @@ pub fn join(parent: &str, key: &str) -> String {
 }
 
 /// Convert to JSON for deserialization into the spec structs.
+/// A value without source positions (a Python dict, say) as a tree: every position is 0, and
+/// diagnostics then name the field path only.
+pub fn from_json(v: &serde_json::Value) -> Node {
+    use serde_json::Value;
+    let kind = match v {
+        Value::Null => Kind::Null,
+        Value::Bool(b) => Kind::Bool(*b),
+        Value::Number(n) => match (n.as_i64(), n.as_f64()) {
+            (Some(i), _) => Kind::Int(i),
+            (None, Some(f)) => Kind::Float(f),
+            _ => Kind::Null,
+        },
+        Value::String(s) => Kind::Str(s.clone()),
+        Value::Array(a) => Kind::Seq(a.iter().map(from_json).collect()),
+        Value::Object(o) => Kind::Map(
+            o.iter()
+                .map(|(k, x)| Entry {
+                    key: k.clone(),
+                    line: 0,
+                    column: 0,
+                    value: from_json(x),
+                })
+                .collect(),
+        ),
+    };
+    Node {
+        kind,
+        line: 0,
+        column: 0,
+    }
+}
+
+/// The tree as a JSON value (for deserialization into the typed spec).
 pub fn to_json(n: &Node) -> serde_json::Value {
     use serde_json::Value;
     match &n.kind {

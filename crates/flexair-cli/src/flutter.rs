@@ -1,16 +1,13 @@
 //! `flexair flutter`: flutter and aeroservoelastic stability sweeps (docs/flutter.md).
 
 use clap::Args;
-use flexair_core::atmosphere::Atmosphere;
-use flexair_core::flutter::worst::{
-    ParameterRange, VerifyRun, VerifySettings, WorstCase, verify, with_parameters, worst_case,
-};
+use flexair_core::Error;
+use flexair_core::flutter::job::{FlutterJob, Method as JobMethod, Speeds, Verify};
+use flexair_core::flutter::worst::{ParameterRange, VerifySettings};
 use flexair_core::flutter::{
-    self, FlutterOptions, FlutterResult, InstabilityKind, SweepParameter, open_loop, plots,
+    self, FlutterOptions, FlutterResult, InstabilityKind, SweepParameter, plots,
 };
-use flexair_core::log::{LogInfo, McapLogger};
-use flexair_core::spec::load::Format;
-use flexair_core::{Error, LoadedAircraft};
+use flexair_core::run::LogTarget;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -346,178 +343,74 @@ fn print_result(r: &FlutterResult, loop_name: &str, method: &str) {
     }
 }
 
-fn log_info(a: &FlutterArgs, loaded: &LoadedAircraft, run: &str) -> LogInfo {
-    let mut info = LogInfo {
-        aircraft_name: a
-            .file
-            .file_name()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_default(),
-        aircraft_text: loaded.source.source.clone(),
-        aircraft_media_type: match loaded.source.format {
-            Format::Toml => "application/toml".into(),
-            Format::Yaml => "application/yaml".into(),
-        },
-        ..Default::default()
+/// The analysis the flags ask for.
+fn job(a: &FlutterArgs) -> Result<FlutterJob, Error> {
+    let speeds = match (&a.speeds, &a.mach) {
+        (Some(s), _) => Speeds::True(parse_range("speeds", s)?),
+        (_, Some(m)) => Speeds::Mach(parse_range("mach", m)?),
+        _ => return Err(Error::invalid("--speeds", "give --speeds or --mach")),
     };
-    info.metadata.insert("solver".into(), "rk4".into());
-    info.metadata.insert("dt_s".into(), a.verify_dt.to_string());
-    info.metadata.insert("flutter_verify".into(), run.into());
-    info.metadata.insert(
-        "command_line".into(),
-        std::env::args().collect::<Vec<_>>().join(" "),
-    );
-    info.metadata
-        .insert("aircraft_file".into(), a.file.display().to_string());
-    info
+    let gain_sweep = match (&a.gain_sweep, &a.law) {
+        (Some(g), Some(law)) => Some((law.clone(), parse_range("gain-sweep", g)?)),
+        _ => None,
+    };
+    let verify = a.verify.then(|| Verify {
+        settings: VerifySettings {
+            dt: a.verify_dt,
+            ..Default::default()
+        },
+        logs: Some((
+            a.verify_prefix.clone(),
+            LogTarget {
+                path: PathBuf::new(),
+                command_line: std::env::args().collect::<Vec<_>>().join(" "),
+                aircraft_file: a.file.display().to_string(),
+                attachment_name: a
+                    .file
+                    .file_name()
+                    .map(|s| s.to_string_lossy().to_string())
+                    .unwrap_or_default(),
+            },
+        )),
+    });
+    Ok(FlutterJob {
+        method: match a.method {
+            Method::Ss => JobMethod::StateSpace,
+            Method::Pk => JobMethod::Pk,
+        },
+        speeds,
+        gain_sweep,
+        open_loop: a.open_loop,
+        options: FlutterOptions {
+            altitude: a.altitude,
+            clamped: a.clamped,
+            tolerance: a.tolerance,
+            threads: a.threads,
+            eigensolver: a.eigensolver,
+            ..FlutterOptions::at_altitude(a.altitude)
+        },
+        worst_case: a
+            .worst_case
+            .iter()
+            .map(|s| ParameterRange::parse(s))
+            .collect::<Result<_, _>>()?,
+        verify,
+    })
 }
 
 pub fn run(a: FlutterArgs) -> Result<(), Error> {
     let file = flexair_core::load_aircraft(&a.file)?;
-    let loaded = if a.open_loop { open_loop(&file)? } else { file };
-    let loop_name = if a.open_loop || loaded.model.control_laws.is_empty() {
-        "open"
-    } else {
-        "closed"
-    };
-    let air = Atmosphere::new().at_geometric(a.altitude);
-    let speeds: Vec<f64> = match (&a.speeds, &a.mach) {
-        (Some(s), _) => parse_range("speeds", s)?,
-        (_, Some(m)) => parse_range("mach", m)?
-            .into_iter()
-            .map(|m| m * air.speed_of_sound)
-            .collect(),
-        _ => return Err(Error::invalid("--speeds", "give --speeds or --mach")),
-    };
-    let opts = FlutterOptions {
-        altitude: a.altitude,
-        clamped: a.clamped || a.method == Method::Pk,
-        tolerance: a.tolerance,
-        threads: a.threads,
-        eigensolver: a.eigensolver,
-        ..FlutterOptions::at_altitude(a.altitude)
-    };
-    let (parameter, values) = match (&a.gain_sweep, &a.law) {
-        (Some(g), Some(law)) => {
-            if speeds.len() != 1 {
-                return Err(Error::invalid(
-                    "--gain-sweep",
-                    format!(
-                        "a gain sweep runs at one airspeed: give --speeds V (or --mach M), not a range of {} speeds",
-                        speeds.len()
-                    ),
-                ));
-            }
-            if a.open_loop {
-                return Err(Error::invalid(
-                    "--gain-sweep",
-                    "a gain sweep needs the control laws (drop --open-loop)",
-                ));
-            }
-            (
-                SweepParameter::Gain {
-                    law: law.clone(),
-                    airspeed: speeds[0],
-                },
-                parse_range("gain-sweep", g)?,
-            )
-        }
-        _ => (SweepParameter::Airspeed, speeds.clone()),
-    };
-    let method = match a.method {
-        Method::Ss => "ss",
-        Method::Pk => "pk",
-    };
-    let result = match a.method {
-        Method::Pk => {
-            if !matches!(parameter, SweepParameter::Airspeed) {
-                return Err(Error::invalid(
-                    "--method pk",
-                    "p-k sweeps the airspeed only (no gain sweep)",
-                ));
-            }
-            if !loaded.model.control_laws.is_empty() && loop_name == "closed" {
-                return Err(Error::invalid(
-                    "--method pk",
-                    "p-k analyses the open-loop clamped structure; add --open-loop (control laws are not part of Q(ik))",
-                ));
-            }
-            flutter::pk::sweep(&loaded, &values, &opts)?
-        }
-        Method::Ss => flutter::sweep(&loaded, &parameter, &values, &opts)?,
-    };
-    let title = format!(
-        "{} ({}, {}, {loop_name} loop)",
-        loaded.model.name,
-        method,
-        if opts.clamped { "clamped" } else { "free-free" }
-    );
+    let report = flexair_core::flutter::job::run(&file, &job(&a)?)?;
+    let (result, loop_name, method) = (&report.result, report.loop_kind, report.method);
     if let Some(p) = &a.plot {
-        write(p, &plots::vg_vf(&result, &title))?;
+        write(p, &plots::vg_vf(result, &report.title))?;
     }
     if let Some(p) = &a.root_locus {
-        write(p, &plots::root_locus(&result, &title))?;
+        write(p, &plots::root_locus(result, &report.title))?;
     }
-    // Worst case.
-    let mut worst: Option<WorstCase> = None;
-    if !a.worst_case.is_empty() {
-        if a.method != Method::Ss || !matches!(parameter, SweepParameter::Airspeed) {
-            return Err(Error::invalid(
-                "--worst-case",
-                "the worst-case search runs state-space airspeed sweeps (--method ss, no --gain-sweep)",
-            ));
-        }
-        let ranges: Vec<ParameterRange> = a
-            .worst_case
-            .iter()
-            .map(|s| ParameterRange::parse(s))
-            .collect::<Result<_, _>>()?;
-        worst = Some(worst_case(&loaded, &ranges, &values, &opts)?);
-    }
-    // Verification.
-    let mut runs: Vec<VerifyRun> = Vec::new();
-    if a.verify {
-        if a.method != Method::Ss {
-            return Err(Error::invalid("--verify", "needs --method ss"));
-        }
-        let (target, res) = match &worst {
-            Some(w) => {
-                let vals: Vec<_> = w
-                    .ranges
-                    .iter()
-                    .zip(&w.worst.values)
-                    .map(|(r, &v)| (r.parameter.clone(), v))
-                    .collect();
-                (with_parameters(&loaded, &vals)?, &w.result)
-            }
-            None => (loaded.clone(), &result),
-        };
-        let inst = res.flutter().ok_or_else(|| {
-            Error::invalid("--verify", "no flutter onset in the sweep range to verify")
-        })?;
-        let settings = VerifySettings {
-            dt: a.verify_dt,
-            ..Default::default()
-        };
-        for (factor, tag) in [(0.97, "below"), (1.03, "above")] {
-            let path = PathBuf::from(format!("{}-{tag}.mcap", a.verify_prefix));
-            let mut logger = McapLogger::create(&path, &target.model, &log_info(&a, &target, tag))?;
-            let r = verify(
-                &target,
-                &res.parameter,
-                inst,
-                factor,
-                &opts,
-                &settings,
-                &mut |s| logger.log(s),
-            )?;
-            logger.set_metadata("verify", serde_json::to_string(&r).unwrap_or_default());
-            logger.finish()?;
-            runs.push(r);
-        }
-    }
+    let (worst, runs) = (report.worst.clone(), report.verify.clone());
     if a.json {
-        let mut j = result_json(&a, &result, loop_name, method);
+        let mut j = result_json(&a, result, loop_name, method);
         if let Some(w) = &worst {
             j["worst_case"] = serde_json::json!({
                 "parameters": w.parameters,
@@ -534,7 +427,7 @@ pub fn run(a: FlutterArgs) -> Result<(), Error> {
         say!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
         return Ok(());
     }
-    print_result(&result, loop_name, method);
+    print_result(result, loop_name, method);
     if let Some(w) = &worst {
         say!(
             "worst case over {} parameters ({} sweeps: {} vertices, {} refinement steps):",

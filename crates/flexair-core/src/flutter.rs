@@ -48,6 +48,7 @@
 //! the nonlinear verification runs are in [`worst`].
 
 pub mod decouple;
+pub mod job;
 pub mod pk;
 pub mod plots;
 pub mod track;

@@ -1,0 +1,299 @@
+//! A flutter analysis as the faces ask for it (`flexair flutter`, Python): method, speeds or
+//! Mach numbers, an optional gain sweep, open or closed loop, a worst-case search over
+//! parameter boxes and the verification by nonlinear simulation, with every rule of which
+//! options go together (docs/flutter.md).
+//!
+//! Mach numbers are converted to true airspeed with the speed of sound at the analysis
+//! altitude. The verification simulates at [`VERIFY_FACTORS`] times the onset (3 % below and
+//! above) and logs each run to `PREFIX-below.mcap` and `PREFIX-above.mcap`.
+
+use super::worst::{
+    ParameterRange, VerifyRun, VerifySettings, WorstCase, verify, with_parameters, worst_case,
+};
+use super::{FlutterOptions, FlutterResult, SweepParameter, open_loop};
+use crate::LoadedAircraft;
+use crate::atmosphere::Atmosphere;
+use crate::error::Error;
+use crate::log::{LogInfo, McapLogger};
+use crate::run::LogTarget;
+use crate::spec::load::Format;
+use std::path::PathBuf;
+
+/// Factors on the onset of the verification runs, with their log tags.
+pub const VERIFY_FACTORS: [(f64, &str); 2] = [(0.97, "below"), (1.03, "above")];
+
+/// Analysis method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub enum Method {
+    /// Eigenvalues of the linearized state-space model (RFA lag states).
+    #[default]
+    #[serde(rename = "ss")]
+    StateSpace,
+    /// p-k on the tabulated Q(ik) (clamped, open loop).
+    #[serde(rename = "pk")]
+    Pk,
+}
+
+impl Method {
+    /// Short name (`ss`, `pk`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::StateSpace => "ss",
+            Method::Pk => "pk",
+        }
+    }
+}
+
+/// The swept speeds.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Speeds {
+    /// True airspeeds (m/s).
+    True(Vec<f64>),
+    /// Mach numbers (converted at the analysis altitude).
+    Mach(Vec<f64>),
+}
+
+impl Speeds {
+    /// True airspeeds (m/s) at `altitude` (m).
+    pub fn airspeeds(&self, altitude: f64) -> Vec<f64> {
+        match self {
+            Speeds::True(v) => v.clone(),
+            Speeds::Mach(m) => {
+                let a = Atmosphere::new().at_geometric(altitude).speed_of_sound;
+                m.iter().map(|m| m * a).collect()
+            }
+        }
+    }
+}
+
+/// The verification runs and their logs.
+#[derive(Debug, Clone, Default)]
+pub struct Verify {
+    /// Settings of the runs.
+    pub settings: VerifySettings,
+    /// Log prefix and provenance (no logs when None).
+    pub logs: Option<(String, LogTarget)>,
+}
+
+/// A flutter analysis (module docs).
+#[derive(Debug, Clone)]
+pub struct FlutterJob {
+    /// Method.
+    pub method: Method,
+    /// Speeds (a single one for a gain sweep).
+    pub speeds: Speeds,
+    /// Sweep the gain of this control law over these values at the single speed instead.
+    pub gain_sweep: Option<(String, Vec<f64>)>,
+    /// Without the control laws.
+    pub open_loop: bool,
+    /// Options (altitude, clamped, tolerance, threads, eigensolver). p-k is always clamped.
+    pub options: FlutterOptions,
+    /// Uncertain parameter ranges of a worst-case search (empty: none).
+    pub worst_case: Vec<ParameterRange>,
+    /// Verification by nonlinear simulation.
+    pub verify: Option<Verify>,
+}
+
+/// The results of a [`FlutterJob`].
+#[derive(Debug, Clone)]
+pub struct FlutterReport {
+    /// The sweep.
+    pub result: FlutterResult,
+    /// The worst case, when searched.
+    pub worst: Option<WorstCase>,
+    /// The verification runs.
+    pub verify: Vec<VerifyRun>,
+    /// The verification logs written.
+    pub logs: Vec<PathBuf>,
+    /// `open` or `closed` loop.
+    pub loop_kind: &'static str,
+    /// The method's short name.
+    pub method: &'static str,
+    /// A title for plots: aircraft, method, clamped or free-free, loop.
+    pub title: String,
+    /// The options as used (p-k forces clamped).
+    pub options: FlutterOptions,
+}
+
+fn refuse(what: &str, why: &str) -> Error {
+    Error::invalid(what, why)
+}
+
+/// Check which options go together; returns the sweep parameter and its values.
+fn plan(a: &LoadedAircraft, job: &FlutterJob, speeds: &[f64]) -> Result<(SweepParameter, Vec<f64>), Error> {
+    let pk = job.method == Method::Pk;
+    let (parameter, values) = match &job.gain_sweep {
+        Some((law, gains)) => {
+            if speeds.len() != 1 {
+                return Err(Error::invalid(
+                    "--gain-sweep",
+                    format!(
+                        "a gain sweep runs at one airspeed: give --speeds V (or --mach M), not a range of {} speeds",
+                        speeds.len()
+                    ),
+                ));
+            }
+            if job.open_loop {
+                return Err(refuse("--gain-sweep", "a gain sweep needs the control laws (drop --open-loop)"));
+            }
+            let p = SweepParameter::Gain {
+                law: law.clone(),
+                airspeed: speeds[0],
+            };
+            (p, gains.clone())
+        }
+        None => (SweepParameter::Airspeed, speeds.to_vec()),
+    };
+    let airspeed_sweep = matches!(parameter, SweepParameter::Airspeed);
+    if pk && !airspeed_sweep {
+        return Err(refuse("--method pk", "p-k sweeps the airspeed only (no gain sweep)"));
+    }
+    if pk && !job.open_loop && !a.model.control_laws.is_empty() {
+        return Err(refuse(
+            "--method pk",
+            "p-k analyses the open-loop clamped structure; add --open-loop (control laws are not part of Q(ik))",
+        ));
+    }
+    if !job.worst_case.is_empty() && (pk || !airspeed_sweep) {
+        return Err(refuse(
+            "--worst-case",
+            "the worst-case search runs state-space airspeed sweeps (--method ss, no --gain-sweep)",
+        ));
+    }
+    if let Some(v) = &job.verify {
+        if pk {
+            return Err(refuse("--verify", "needs --method ss"));
+        }
+        let dt = v.settings.dt;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::InvalidSetting {
+                field: "verify dt".into(),
+                message: format!("expected a positive step, found {dt}"),
+            });
+        }
+    }
+    Ok((parameter, values))
+}
+
+/// Run the analysis (module docs). Nothing is written before all options are checked.
+pub fn run(aircraft: &LoadedAircraft, job: &FlutterJob) -> Result<FlutterReport, Error> {
+    let loaded = if job.open_loop {
+        open_loop(aircraft)?
+    } else {
+        aircraft.clone()
+    };
+    let loop_kind = if job.open_loop || loaded.model.control_laws.is_empty() {
+        "open"
+    } else {
+        "closed"
+    };
+    let mut opts = job.options.clone();
+    opts.clamped |= job.method == Method::Pk;
+    let speeds = job.speeds.airspeeds(opts.altitude);
+    let (parameter, values) = plan(&loaded, job, &speeds)?;
+    let result = match job.method {
+        Method::Pk => super::pk::sweep(&loaded, &values, &opts)?,
+        Method::StateSpace => super::sweep(&loaded, &parameter, &values, &opts)?,
+    };
+    let title = format!(
+        "{} ({}, {}, {loop_kind} loop)",
+        loaded.model.name,
+        job.method.name(),
+        if opts.clamped { "clamped" } else { "free-free" }
+    );
+    let worst = if job.worst_case.is_empty() {
+        None
+    } else {
+        Some(worst_case(&loaded, &job.worst_case, &values, &opts)?)
+    };
+    let (verify, logs) = match &job.verify {
+        Some(v) => verify_runs(&loaded, &result, worst.as_ref(), v, &opts)?,
+        None => (vec![], vec![]),
+    };
+    Ok(FlutterReport {
+        result,
+        worst,
+        verify,
+        logs,
+        loop_kind,
+        method: job.method.name(),
+        title,
+        options: opts,
+    })
+}
+
+/// The verification runs below and above the (worst-case) onset.
+fn verify_runs(
+    loaded: &LoadedAircraft,
+    result: &FlutterResult,
+    worst: Option<&WorstCase>,
+    v: &Verify,
+    opts: &FlutterOptions,
+) -> Result<(Vec<VerifyRun>, Vec<PathBuf>), Error> {
+    let (target, res) = match worst {
+        Some(w) => {
+            let vals: Vec<_> = w
+                .ranges
+                .iter()
+                .zip(&w.worst.values)
+                .map(|(r, &x)| (r.parameter.clone(), x))
+                .collect();
+            (with_parameters(loaded, &vals)?, &w.result)
+        }
+        None => (loaded.clone(), result),
+    };
+    let inst = res
+        .flutter()
+        .ok_or_else(|| refuse("--verify", "no flutter onset in the sweep range to verify"))?;
+    let mut runs = Vec::new();
+    let mut logs = Vec::new();
+    for (factor, tag) in VERIFY_FACTORS {
+        let mut logger = match &v.logs {
+            Some((prefix, t)) => {
+                let path = PathBuf::from(format!("{prefix}-{tag}.mcap"));
+                let info = log_info(&target, t, &v.settings, tag);
+                logs.push(path.clone());
+                Some(McapLogger::create(&path, &target.model, &info)?)
+            }
+            None => None,
+        };
+        let r = verify(
+            &target,
+            &res.parameter,
+            inst,
+            factor,
+            opts,
+            &v.settings,
+            &mut |s| logger.as_mut().map_or(Ok(()), |l| l.log(s)),
+        );
+        if let Some(mut l) = logger {
+            if let Ok(r) = &r {
+                l.set_metadata("verify", serde_json::to_string(r).unwrap_or_default());
+            }
+            // Finished after an error too: the steps up to the failure stay readable.
+            l.finish()?;
+        }
+        runs.push(r?);
+    }
+    Ok((runs, logs))
+}
+
+/// The metadata of a verification log.
+fn log_info(a: &LoadedAircraft, t: &LogTarget, s: &VerifySettings, tag: &str) -> LogInfo {
+    let mut info = LogInfo {
+        aircraft_name: t.attachment_name.clone(),
+        aircraft_text: a.source.source.clone(),
+        aircraft_media_type: match a.source.format {
+            Format::Toml => "application/toml".into(),
+            Format::Yaml => "application/yaml".into(),
+        },
+        ..Default::default()
+    };
+    let md = &mut info.metadata;
+    md.insert("solver".into(), s.solver.clone());
+    md.insert("dt_s".into(), s.dt.to_string());
+    md.insert("flutter_verify".into(), tag.into());
+    md.insert("command_line".into(), t.command_line.clone());
+    md.insert("aircraft_file".into(), t.aircraft_file.clone());
+    info
+}

@@ -120,7 +120,11 @@ fn refuse(what: &str, why: &str) -> Error {
 }
 
 /// Check which options go together; returns the sweep parameter and its values.
-fn plan(a: &LoadedAircraft, job: &FlutterJob, speeds: &[f64]) -> Result<(SweepParameter, Vec<f64>), Error> {
+fn plan(
+    a: &LoadedAircraft,
+    job: &FlutterJob,
+    speeds: &[f64],
+) -> Result<(SweepParameter, Vec<f64>), Error> {
     let pk = job.method == Method::Pk;
     let (parameter, values) = match &job.gain_sweep {
         Some((law, gains)) => {
@@ -134,7 +138,10 @@ fn plan(a: &LoadedAircraft, job: &FlutterJob, speeds: &[f64]) -> Result<(SweepPa
                 ));
             }
             if job.open_loop {
-                return Err(refuse("--gain-sweep", "a gain sweep needs the control laws (drop --open-loop)"));
+                return Err(refuse(
+                    "--gain-sweep",
+                    "a gain sweep needs the control laws (drop --open-loop)",
+                ));
             }
             let p = SweepParameter::Gain {
                 law: law.clone(),
@@ -146,7 +153,10 @@ fn plan(a: &LoadedAircraft, job: &FlutterJob, speeds: &[f64]) -> Result<(SweepPa
     };
     let airspeed_sweep = matches!(parameter, SweepParameter::Airspeed);
     if pk && !airspeed_sweep {
-        return Err(refuse("--method pk", "p-k sweeps the airspeed only (no gain sweep)"));
+        return Err(refuse(
+            "--method pk",
+            "p-k sweeps the airspeed only (no gain sweep)",
+        ));
     }
     if pk && !job.open_loop && !a.model.control_laws.is_empty() {
         return Err(refuse(

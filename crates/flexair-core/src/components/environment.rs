@@ -10,7 +10,7 @@
 
 use crate::atmosphere::{Atmosphere, G0};
 use crate::dynamics::kinematics::dcm_from_quat;
-use crate::dynamics::state::{AirData, RigidMotion};
+use crate::dynamics::state::{AirData, EvalState};
 use crate::model::{Reference, StateBlocks, var};
 use nalgebra::Vector3;
 
@@ -41,16 +41,11 @@ impl Default for Environment {
 }
 
 impl Environment {
-    /// Rigid motion and air data at the state `x` (module docs); the aerodynamic variables of
-    /// the flight condition into `vars`.
+    /// Rigid motion, air data and the aerodynamic variables of the flight condition at the
+    /// state `x` into `st` (module docs).
     #[inline]
-    pub fn evaluate(
-        &self,
-        blocks: &StateBlocks,
-        reference: &Reference,
-        x: &[f64],
-        vars: &mut [f64],
-    ) -> (RigidMotion, AirData) {
+    pub fn evaluate(&self, blocks: &StateBlocks, reference: &Reference, x: &[f64], st: &mut EvalState) {
+        let vars = &mut st.vars;
         let qv = &x[blocks.quat.clone()];
         let c_nb = dcm_from_quat(qv);
         let c_bn = c_nb.transpose();
@@ -89,27 +84,18 @@ impl Environment {
         vars[var::P_HAT] = omega.x * reference.span * inv2v;
         vars[var::Q_HAT] = omega.y * reference.chord * inv2v;
         vars[var::R_HAT] = omega.z * reference.span * inv2v;
-        (
-            RigidMotion {
-                c_nb,
-                c_bn,
-                vel_b: vel,
-                omega_b: omega,
-                altitude: h,
-                gravity_b: g_b,
-                vel_dot: Vector3::zeros(),
-                omega_dot: Vector3::zeros(),
-            },
-            AirData {
-                density: atm.density,
-                speed_of_sound: atm.speed_of_sound,
-                v_air_b: v_air,
-                airspeed: vt,
-                alpha,
-                beta,
-                qbar,
-            },
-        )
+        let r = &mut st.rigid;
+        (r.c_nb, r.c_bn, r.vel_b, r.omega_b) = (c_nb, c_bn, vel, omega);
+        (r.altitude, r.gravity_b) = (h, g_b);
+        st.air = AirData {
+            density: atm.density,
+            speed_of_sound: atm.speed_of_sound,
+            v_air_b: v_air,
+            airspeed: vt,
+            alpha,
+            beta,
+            qbar,
+        };
     }
 
     /// Altitude and Mach number at the state `x` (for equilibria of subsystems, which need no

@@ -27,14 +27,18 @@ pub const QUAT_GAIN: f64 = 0.5;
 pub struct ModalWork {
     mass: Vec<f64>,
     rhs: Vec<f64>,
+    /// Whether the aerodynamic model reports an added mass.
+    added: bool,
 }
 
 impl ModalWork {
-    /// For `n` dynamic modes.
-    pub fn new(n: usize) -> Self {
+    /// For the dynamic modes of `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.structure.dynamic.len();
         Self {
             mass: vec![0.0; n * n],
             rhs: vec![0.0; n],
+            added: model.aero.structure().added_mass,
         }
     }
 }
@@ -52,7 +56,7 @@ pub fn modal(
 ) {
     let s = &model.structure;
     let nd = s.dynamic.len();
-    let added = model.aero.structure().added_mass;
+    let added = w.added;
     if added {
         w.mass.fill(0.0);
         for (a, &k) in s.dynamic.iter().enumerate() {

@@ -60,6 +60,9 @@ struct Work {
     residual: ResidualWork,
     modal: crate::dynamics::eom::ModalWork,
     components: Vec<Box<dyn Scratch>>,
+    /// The aerodynamic states (from the model's [`crate::model::AeroStructure`], kept here so
+    /// that an evaluation makes no call for it).
+    lags: std::ops::Range<usize>,
 }
 
 /// The point-kinematics needs of the right-hand side (engines: position; fed-back sensors and
@@ -117,12 +120,13 @@ impl Evaluator {
                 tmp: Loads::new(sources, nk),
                 aero: model.aero.scratch(),
                 residual: ResidualWork::new(model.structure.residualized.len()),
-                modal: crate::dynamics::eom::ModalWork::new(model.structure.dynamic.len()),
+                modal: crate::dynamics::eom::ModalWork::new(&model),
                 components: model
                     .components
                     .iter()
                     .map(|c| c.component.scratch())
                     .collect(),
+                lags: model.aero.structure().states.clone(),
             },
             outside_grid_evaluations: 0,
             last_residual_iterations: 0,
@@ -301,7 +305,7 @@ impl Work {
         loads: Option<&mut [f64]>,
     ) -> (bool, u32) {
         let st = &mut self.st;
-        (st.rigid, st.air) = env.evaluate(&model.layout.blocks, &model.reference, x, &mut st.vars);
+        env.evaluate(&model.layout.blocks, &model.reference, x, st);
         model.actuators.positions(x, u, st);
         model.propulsion.thrust(x, u, st);
         self.loads.clear();
@@ -326,7 +330,7 @@ impl Work {
         model.propulsion.dynamics(x, st, dx);
 
         // Loads.
-        let lags = model.aero.structure().states.clone();
+        let lags = self.lags.clone();
         let io = AeroIo {
             x: &x[lags.clone()],
             dx: &mut dx[lags],

@@ -111,12 +111,104 @@ pub struct Gaf {
     pub n_lag_states: usize,
     /// Static aeroelastic consistency (subtract A0_RF eta_static).
     pub static_consistency: bool,
+    /// The columns as runs by source ([`Gaf::inputs`]).
+    col_runs: Vec<ColRun>,
+    /// The rows as runs by target ([`Gaf::distribute`]).
+    row_runs: Vec<RowRun>,
+}
+
+/// Consecutive columns with one source: a rigid-motion input, or surfaces (modes) whose
+/// indices follow each other, gathered as one slice.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ColRun {
+    Rigid { col: usize, kind: GafCol },
+    Surfaces { col: usize, first: usize, len: usize },
+    Modes { col: usize, first: usize, len: usize },
+}
+
+/// Consecutive rows with one target: a body force or moment component, or modal rows whose
+/// modes follow each other.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RowRun {
+    Force { row: usize, i: usize },
+    Moment { row: usize, i: usize },
+    Modes { row: usize, first: usize, len: usize },
+}
+
+fn col_runs(cols: &[GafCol]) -> Vec<ColRun> {
+    let mut runs: Vec<ColRun> = Vec::new();
+    for (c, col) in cols.iter().enumerate() {
+        let extended = match (runs.last_mut(), *col) {
+            (Some(ColRun::Surfaces { first, len, .. }), GafCol::Surface(i)) if i == *first + *len => {
+                *len += 1;
+                true
+            }
+            (Some(ColRun::Modes { first, len, .. }), GafCol::Mode(k)) if k == *first + *len => {
+                *len += 1;
+                true
+            }
+            _ => false,
+        };
+        if !extended {
+            runs.push(match *col {
+                GafCol::Surface(i) => ColRun::Surfaces { col: c, first: i, len: 1 },
+                GafCol::Mode(k) => ColRun::Modes { col: c, first: k, len: 1 },
+                kind => ColRun::Rigid { col: c, kind },
+            });
+        }
+    }
+    runs
+}
+
+fn row_runs(rows: &[GafRow]) -> Vec<RowRun> {
+    let mut runs: Vec<RowRun> = Vec::new();
+    for (r, row) in rows.iter().enumerate() {
+        if let (Some(RowRun::Modes { first, len, .. }), GafRow::Mode(k)) = (runs.last_mut(), *row)
+            && k == *first + *len
+        {
+            *len += 1;
+            continue;
+        }
+        runs.push(match *row {
+            GafRow::Force(i) => RowRun::Force { row: r, i },
+            GafRow::Moment(i) => RowRun::Moment { row: r, i },
+            GafRow::Mode(k) => RowRun::Modes { row: r, first: k, len: 1 },
+        });
+    }
+    runs
 }
 
 /// Node weights of one flight condition: ((i, w_i), (j, w_j)).
 pub type Weights = [(usize, f64); 2];
 
 impl Gaf {
+    /// A GAF of `rows` x `cols` over `nodes` with the lag realisation `lag`, whose lag states
+    /// start at `lag_start`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        rows: Vec<GafRow>,
+        cols: Vec<GafCol>,
+        semichord: f64,
+        nodes: Vec<GafNode>,
+        lag: Lag,
+        lag_start: usize,
+        n_lag_states: usize,
+        static_consistency: bool,
+    ) -> Self {
+        Self {
+            col_runs: col_runs(&cols),
+            row_runs: row_runs(&rows),
+            rows,
+            cols,
+            semichord,
+            nodes,
+            lag,
+            lag_start,
+            n_lag_states,
+            static_consistency,
+        }
+    }
+
     /// Interpolation nodes and weights at `mach` (linear in Mach between nodes, clamped to the
     /// end nodes outside the grid). Returns ((i, wi), (j, wj)) and whether `mach` was outside.
     #[inline]
@@ -185,12 +277,9 @@ impl Gaf {
 /// Scratch space of the GAF products.
 #[derive(Debug, Clone)]
 pub struct GafWork {
-    /// The inputs xi.
-    pub xi: Vec<f64>,
-    xi_dot: Vec<f64>,
     xi_ddot: Vec<f64>,
     out: Vec<f64>,
-    /// Input of the fused product: [xi, (b/V) xi', lag inputs].
+    /// Input of the fused product: [xi, (b/V) xi', lag inputs]; its first part is xi.
     fused_in: Vec<f64>,
     /// Node weights of the evaluation.
     pub w: Weights,
@@ -204,8 +293,6 @@ impl GafWork {
     pub fn new(g: &Gaf, modes: usize) -> Self {
         let (nr, nc) = (g.rows.len(), g.cols.len());
         Self {
-            xi: vec![0.0; nc],
-            xi_dot: vec![0.0; nc],
             xi_ddot: vec![0.0; nc],
             out: vec![0.0; nr],
             fused_in: vec![0.0; 2 * nc + g.n_lag_states],
@@ -218,8 +305,15 @@ impl GafWork {
 }
 
 impl Gaf {
-    /// Fill xi (and the first two parts of the fused input) from the evaluation state; with
-    /// `quasi_static` the rates are zero. Returns the b/V of the A1 input (0 quasi-static).
+    /// The inputs xi (the first part of the fused input) of the last fill.
+    #[inline]
+    fn xi<'a>(&self, w: &'a GafWork) -> &'a [f64] {
+        &w.fused_in[..self.cols.len()]
+    }
+
+    /// Fill xi, (b/V) xi' (the first two parts of the fused input) and, with an A2, xi'' from
+    /// the evaluation state, a run of columns at a time; with `quasi_static` the rates are
+    /// zero. Returns the b/V of the A1 input (0 quasi-static).
     #[inline]
     fn inputs(&self, st: &EvalState, w: &mut GafWork, quasi_static: bool) -> f64 {
         let nc = self.cols.len();
@@ -230,46 +324,75 @@ impl Gaf {
             0.0
         };
         let omega = &st.rigid.omega_b;
-        for (c, col) in self.cols.iter().enumerate() {
-            let (x, xd, xdd) = match *col {
-                GafCol::Alpha => (st.vars[var::ALPHA], 0.0, 0.0),
-                GafCol::Beta => (st.vars[var::BETA], 0.0, 0.0),
-                GafCol::PNd | GafCol::QNd | GafCol::RNd => {
-                    let rate = match *col {
-                        GafCol::PNd => omega.x,
-                        GafCol::QNd => omega.y,
-                        _ => omega.z,
+        let (xs, rest) = w.fused_in.split_at_mut(nc);
+        let xds = &mut rest[..nc];
+        let dd = w.has_a2.then_some(&mut w.xi_ddot);
+        for run in &self.col_runs {
+            match *run {
+                ColRun::Rigid { col, kind } => {
+                    xs[col] = match kind {
+                        GafCol::Alpha => st.vars[var::ALPHA],
+                        GafCol::Beta => st.vars[var::BETA],
+                        _ => {
+                            let rate = match kind {
+                                GafCol::PNd => omega.x,
+                                GafCol::QNd => omega.y,
+                                _ => omega.z,
+                            };
+                            if airspeed > 1e-6 {
+                                rate * self.semichord / airspeed
+                            } else {
+                                0.0
+                            }
+                        }
                     };
-                    let nd = if airspeed > 1e-6 {
-                        rate * self.semichord / airspeed
-                    } else {
-                        0.0
-                    };
-                    (nd, 0.0, 0.0)
+                    xds[col] = bv * 0.0;
                 }
-                GafCol::Surface(i) => (st.defl[i], st.defl_dot[i], st.defl_ddot[i]),
-                GafCol::Mode(k) => (st.eta[k], st.eta_dot[k], 0.0),
-            };
-            w.xi[c] = x;
-            w.xi_dot[c] = if quasi_static { 0.0 } else { xd };
-            w.xi_ddot[c] = if quasi_static { 0.0 } else { xdd };
-            // Written here, not copied from xi afterwards: a block copy right after these
-            // scalar stores stalls on store forwarding.
-            w.fused_in[c] = x;
-            w.fused_in[nc + c] = bv * xd;
+                ColRun::Surfaces { col, first, len } => {
+                    let (d, dd_s) = (&st.defl[first..first + len], &st.defl_dot[first..first + len]);
+                    xs[col..col + len].copy_from_slice(d);
+                    for (o, v) in xds[col..col + len].iter_mut().zip(dd_s) {
+                        *o = bv * v;
+                    }
+                }
+                ColRun::Modes { col, first, len } => {
+                    xs[col..col + len].copy_from_slice(&st.eta[first..first + len]);
+                    for (o, v) in xds[col..col + len].iter_mut().zip(&st.eta_dot[first..first + len]) {
+                        *o = bv * v;
+                    }
+                }
+            }
+        }
+        if let Some(dd) = dd {
+            for run in &self.col_runs {
+                match *run {
+                    ColRun::Surfaces { col, first, len } if !quasi_static => {
+                        dd[col..col + len].copy_from_slice(&st.defl_ddot[first..first + len]);
+                    }
+                    ColRun::Rigid { col, .. } => dd[col] = 0.0,
+                    ColRun::Surfaces { col, len, .. } | ColRun::Modes { col, len, .. } => {
+                        dd[col..col + len].fill(0.0);
+                    }
+                }
+            }
         }
         bv
     }
 
-    /// Rows of the product into the aerodynamic loads and the generalized forces.
+    /// Rows of the product into the aerodynamic loads and the generalized forces, a run of
+    /// rows at a time.
     #[inline]
     fn distribute(&self, out: &[f64], loads: &mut Loads) {
         let rigid = &mut loads.sources[Loads::AERO];
-        for (r, row) in self.rows.iter().enumerate() {
-            match *row {
-                GafRow::Force(i) => rigid.force[i] += out[r],
-                GafRow::Moment(i) => rigid.moment[i] += out[r],
-                GafRow::Mode(k) => loads.q[k] += out[r],
+        for run in &self.row_runs {
+            match *run {
+                RowRun::Force { row, i } => rigid.force[i] += out[row],
+                RowRun::Moment { row, i } => rigid.moment[i] += out[row],
+                RowRun::Modes { row, first, len } => {
+                    for (q, o) in loads.q[first..first + len].iter_mut().zip(&out[row..row + len]) {
+                        *q += o;
+                    }
+                }
             }
         }
     }
@@ -284,7 +407,7 @@ impl Gaf {
             if wi != 0.0 {
                 self.nodes[ni]
                     .fused
-                    .gemv_leading(nc, &w.xi, wi * qbar, true, &mut w.out);
+                    .gemv_leading(nc, &w.fused_in, wi * qbar, true, &mut w.out);
             }
         }
         self.distribute(&w.out, loads);
@@ -337,7 +460,7 @@ impl Gaf {
                 let a = qbar * self.entry(0, r, c, &w.w);
                 match *col {
                     GafCol::Mode(kc) => w.static_mat[kr * nk + kc] -= a,
-                    _ => w.eta_s[kr] += a * w.xi[c],
+                    _ => w.eta_s[kr] += a * w.fused_in[c],
                 }
             }
         }
@@ -349,15 +472,17 @@ impl Gaf {
     #[inline]
     fn lag_inputs(&self, w: &mut GafWork, lag_x: &[f64]) {
         let nc = self.cols.len();
-        let (xi, lag_in) = (&w.xi, &mut w.fused_in[2 * nc..]);
+        let (head, lag_in) = w.fused_in.split_at_mut(2 * nc);
+        let xi = &head[..nc];
         match &self.lag {
             Lag::None => {}
             // No columns left (all truncated): Roger has no lag states then.
             Lag::Roger { .. } if nc == 0 => {}
-            Lag::Roger { .. } => {
-                for (li, zi) in lag_in.chunks_exact_mut(nc).zip(lag_x.chunks_exact(nc)) {
-                    for ((o, z), x) in li.iter_mut().zip(zi).zip(xi) {
-                        *o = z + x;
+            Lag::Roger { roots } => {
+                for l in 0..roots.len() {
+                    let (o, z) = (&mut lag_in[l * nc..(l + 1) * nc], &lag_x[l * nc..(l + 1) * nc]);
+                    for c in 0..nc {
+                        o[c] = z[c] + xi[c];
                     }
                 }
             }
@@ -382,13 +507,12 @@ impl Gaf {
             Lag::None => {}
             Lag::Roger { .. } if nc == 0 => {}
             Lag::Roger { roots } => {
-                for ((dl, li), beta) in d
-                    .chunks_exact_mut(nc)
-                    .zip(lag_in.chunks_exact(nc))
-                    .zip(roots)
-                {
-                    for (o, v) in dl.iter_mut().zip(li) {
-                        *o = -vb * beta * v;
+                for (l, beta) in roots.iter().enumerate() {
+                    // (-vb * beta) * v, the association of the per-element form.
+                    let f = -vb * beta;
+                    let (o, v) = (&mut d[l * nc..(l + 1) * nc], &lag_in[l * nc..(l + 1) * nc]);
+                    for c in 0..nc {
+                        o[c] = f * v[c];
                     }
                 }
             }
@@ -486,14 +610,14 @@ impl Gaf {
             Lag::Roger { roots } => {
                 for l in 0..roots.len() {
                     for c in 0..nc {
-                        lag_x[l * nc + c] = -w.xi[c];
+                        lag_x[l * nc + c] = -self.xi(w)[c];
                     }
                 }
             }
             Lag::MinimumState { r, e } => {
                 for l in 0..r.len() {
                     let er = &e[l * nc..(l + 1) * nc];
-                    lag_x[l] = -er.iter().zip(&w.xi).map(|(a, b)| a * b).sum::<f64>();
+                    lag_x[l] = -er.iter().zip(self.xi(w)).map(|(a, b)| a * b).sum::<f64>();
                 }
             }
         }

@@ -515,14 +515,14 @@ pub(super) fn build(
     let (nodes, lag, keep_c) = assemble(&ax, &raw, lag);
     let lag_start = lag_states(g, &lag, &keep_c, lay);
     let n_lag_states = lay.states.len() - lag_start;
-    Some(Gaf {
-        rows: ax.rows.iter().filter_map(|r| *r).collect(),
-        cols: ax.cols.iter().filter_map(|c| *c).collect(),
-        semichord: g.reference_semichord_m,
+    Some(Gaf::new(
+        ax.rows.iter().filter_map(|r| *r).collect(),
+        ax.cols.iter().filter_map(|c| *c).collect(),
+        g.reference_semichord_m,
         nodes,
         lag,
         lag_start,
         n_lag_states,
-        static_consistency: g.static_consistency,
-    })
+        g.static_consistency,
+    ))
 }

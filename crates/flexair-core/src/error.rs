@@ -140,6 +140,14 @@ pub enum Error {
         /// Known names.
         known: String,
     },
+    /// A parameter path ([`crate::params`]) the aircraft does not have.
+    #[error("unknown parameter `{path}`{}", nearest_hint(.nearest))]
+    UnknownParameter {
+        /// The given path.
+        path: String,
+        /// The nearest existing paths (at most 3, nearest first).
+        nearest: Vec<String>,
+    },
     /// Invalid argument to an API call (shapes, NaN, ranges).
     #[error("invalid {what}: {message}")]
     InvalidArgument {
@@ -159,6 +167,22 @@ pub enum Error {
         /// The cause.
         message: String,
     },
+}
+
+/// `; nearest: a, b, c` for [`Error::UnknownParameter`].
+fn nearest_hint(nearest: &[String]) -> String {
+    if nearest.is_empty() {
+        "; the aircraft has no numeric fields".into()
+    } else {
+        format!(
+            "; nearest: {}",
+            nearest
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
 }
 
 impl Error {

@@ -216,12 +216,14 @@ pub fn law_index(a: &LoadedAircraft, law: &str) -> Result<usize, Error> {
         })
 }
 
-/// The aircraft with the gain of control law `law` set to `gain`.
+/// The aircraft with the gain of control law `law` set to `gain` (the parameter
+/// `control_laws.LAW.gain`, [`crate::params`]).
 pub fn with_gain(a: &LoadedAircraft, law: &str, gain: f64) -> Result<LoadedAircraft, Error> {
-    let i = law_index(a, law)?;
-    let mut s = a.source.clone();
-    s.spec.control_laws[i].gain = gain;
-    rebuild(s)
+    law_index(a, law)?;
+    crate::params::apply(
+        a,
+        &[(crate::params::named("control_laws", law, "gain"), gain)],
+    )
 }
 
 /// Where the model is linearized.

@@ -4,7 +4,7 @@
 //! Data flow (ARCHITECTURE.md): file --[`spec::load`]--> [`spec::AircraftSpec`]
 //! --[`model::build()`]--> [`model::Model`] (made of [`components`]) -->
 //! [`dynamics::Evaluator`] (an [`ode::OdeSystem`]) --> [`integrate`] / [`sim`] --> [`log`]
-//! (MCAP).
+//! (MCAP). [`params`] addresses every numeric field of a loaded aircraft by a path.
 
 pub mod atmosphere;
 pub mod components;
@@ -17,6 +17,7 @@ pub mod linearize;
 pub mod log;
 pub mod model;
 pub mod ode;
+pub mod params;
 pub mod plot;
 pub mod sim;
 pub mod small_linalg;
@@ -37,6 +38,20 @@ pub struct LoadedAircraft {
     pub model: Arc<model::Model>,
     /// The spec with its source text and positions.
     pub source: spec::load::Located<spec::AircraftSpec>,
+}
+
+impl LoadedAircraft {
+    /// Every numeric field with its path and unit, in file order ([`params::list`]).
+    pub fn params(&self) -> Vec<params::Parameter> {
+        params::list(self)
+    }
+
+    /// This aircraft with the fields at `changes` (path, value) set and validated by the rules
+    /// of a file ([`params::apply`]; with the built-in component factories, see
+    /// [`params::apply_with`] for others).
+    pub fn with_params(&self, changes: &[(String, f64)]) -> Result<LoadedAircraft, Error> {
+        params::apply(self, changes)
+    }
 }
 
 /// Load and validate an aircraft file (TOML or YAML by extension).

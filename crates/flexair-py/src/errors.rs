@@ -75,7 +75,10 @@ fn build(py: Python<'_>, e: Error) -> PyResult<PyErr> {
         Error::InvalidArgument { .. }
         | Error::InvalidSetting { .. }
         | Error::UnknownSolver { .. }
-        | Error::UnknownName { .. } => class(py, &INPUT_ERROR, "InputError")?.call1((message,))?,
+        | Error::UnknownName { .. }
+        | Error::UnknownParameter { .. } => {
+            class(py, &INPUT_ERROR, "InputError")?.call1((message,))?
+        }
         Error::Io { path, source } => {
             let text = source.to_string();
             let text = match text.find(" (os error") {

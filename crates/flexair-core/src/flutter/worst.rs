@@ -1,7 +1,9 @@
 //! Worst case over uncertain parameters, and verification of an onset by nonlinear simulation.
 //!
 //! **Worst case.** Uncertain parameters are given as ranges: `mode:NAME:frequency_hz=LO:HI`,
-//! `mode:NAME:damping_ratio=LO:HI`, `law:NAME:gain=LO:HI`. The headline flutter speed of the
+//! `mode:NAME:damping_ratio=LO:HI`, `law:NAME:gain=LO:HI`, applied as the named parameters
+//! `modes.NAME.frequency_hz`, `modes.NAME.damping_ratio`, `control_laws.NAME.gain`
+//! ([`crate::params`], the validation of a file). The headline flutter speed of the
 //! state-space sweep ([`super::sweep`]) is evaluated at every vertex of the box (2^p sweeps,
 //! p <= 10), then refined locally from the best vertex by a compass (coordinate) search inside
 //! the box: steps of a quarter of each range, +-step along each coordinate in turn (clamped to
@@ -23,8 +25,8 @@
 //! last 70 % of the record (after the other modes have decayed).
 
 use super::{
-    FlutterOptions, FlutterResult, Instability, SweepParameter, follow, operating_state, rebuild,
-    sweep, system_at_state, with_gain,
+    FlutterOptions, FlutterResult, Instability, SweepParameter, follow, operating_state, sweep,
+    system_at_state, with_gain,
 };
 use crate::LoadedAircraft;
 use crate::dynamics::Evaluator;
@@ -56,52 +58,42 @@ impl Uncertain {
         }
     }
 
-    fn apply(&self, a: &mut crate::spec::AircraftSpec, v: f64) -> Result<(), Error> {
-        match self {
-            Uncertain::ModeFrequency(n) | Uncertain::ModeDamping(n) => {
-                let known = a
-                    .modes
-                    .iter()
-                    .map(|m| m.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                let m = a.modes.iter_mut().find(|m| &m.name == n).ok_or_else(|| {
-                    Error::UnknownName {
-                        kind: "mode".into(),
-                        name: n.clone(),
-                        known,
-                    }
-                })?;
+    /// Its parameter path ([`crate::params`]): `modes.NAME.frequency_hz`,
+    /// `modes.NAME.damping_ratio` or `control_laws.NAME.gain`; an error names the known modes
+    /// or laws when `NAME` is not one.
+    pub fn path(&self, a: &crate::spec::AircraftSpec) -> Result<String, Error> {
+        let (list, kind, field, names): (_, _, _, Vec<&str>) = match self {
+            Uncertain::ModeFrequency(_) | Uncertain::ModeDamping(_) => (
+                "modes",
+                "mode",
                 if matches!(self, Uncertain::ModeFrequency(_)) {
-                    m.frequency_hz = v;
+                    "frequency_hz"
                 } else {
-                    m.damping_ratio = v;
-                }
-            }
-            Uncertain::LawGain(n) => {
-                let known = a
-                    .control_laws
-                    .iter()
-                    .map(|m| m.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                let l = a
-                    .control_laws
-                    .iter_mut()
-                    .find(|m| &m.name == n)
-                    .ok_or_else(|| Error::UnknownName {
-                        kind: "control law".into(),
-                        name: n.clone(),
-                        known: if known.is_empty() {
-                            "none".into()
-                        } else {
-                            known
-                        },
-                    })?;
-                l.gain = v;
-            }
+                    "damping_ratio"
+                },
+                a.modes.iter().map(|m| m.name.as_str()).collect(),
+            ),
+            Uncertain::LawGain(_) => (
+                "control_laws",
+                "control law",
+                "gain",
+                a.control_laws.iter().map(|m| m.name.as_str()).collect(),
+            ),
+        };
+        let (Uncertain::ModeFrequency(n) | Uncertain::ModeDamping(n) | Uncertain::LawGain(n)) =
+            self;
+        if !names.contains(&n.as_str()) {
+            return Err(Error::UnknownName {
+                kind: kind.into(),
+                name: n.clone(),
+                known: if names.is_empty() {
+                    "none".into()
+                } else {
+                    names.join(", ")
+                },
+            });
         }
-        Ok(())
+        Ok(crate::params::named(list, n, field))
     }
 }
 
@@ -154,16 +146,17 @@ impl ParameterRange {
     }
 }
 
-/// The aircraft with parameter values applied (spec modified, model rebuilt).
+/// The aircraft with parameter values applied ([`crate::params::apply`]: the spec changed and
+/// validated, the model rebuilt, or only patched when just gains change).
 pub fn with_parameters(
     a: &LoadedAircraft,
     values: &[(Uncertain, f64)],
 ) -> Result<LoadedAircraft, Error> {
-    let mut s = a.source.clone();
-    for (p, v) in values {
-        p.apply(&mut s.spec, *v)?;
-    }
-    rebuild(s)
+    let changes = values
+        .iter()
+        .map(|(p, v)| Ok((p.path(&a.source.spec)?, *v)))
+        .collect::<Result<Vec<_>, Error>>()?;
+    crate::params::apply(a, &changes)
 }
 
 /// One evaluated parameter set.

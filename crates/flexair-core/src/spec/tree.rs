@@ -358,6 +358,11 @@ impl Locator {
         Self { map }
     }
 
+    /// Whether `path` itself is in the tree (not only an ancestor).
+    pub fn contains(&self, path: &str) -> bool {
+        self.map.contains_key(path)
+    }
+
     /// Position of `path`, or of its nearest ancestor that exists.
     pub fn locate(&self, path: &str) -> (usize, usize) {
         let mut p = path.to_string();

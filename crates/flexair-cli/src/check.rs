@@ -1,13 +1,17 @@
-//! `flexair check`.
+//! `flexair check`: validate an aircraft file (with `--set` changes) and print the model summary.
 
+use crate::setflags::SetFlags;
 use flexair_core::Error;
 use flexair_core::model::{Actuator, ModeRole};
 use std::path::Path;
 
-pub fn run(file: &Path) -> Result<(), Error> {
-    let loaded = flexair_core::load_aircraft(file)?;
+pub fn run(file: &Path, set: &SetFlags) -> Result<(), Error> {
+    let loaded = set.load(file)?;
     let m = &loaded.model;
     say!("{}: OK — {}", file.display(), m.name);
+    if !set.set.is_empty() {
+        say!("  with {}", set.describe());
+    }
     say!(
         "  mass {:.1} kg, S {:.2} m^2, c {:.3} m, b {:.3} m; Ixx {:.4e}, Iyy {:.4e}, Izz {:.4e}, Ixz {:.4e} kg m^2",
         m.mass,

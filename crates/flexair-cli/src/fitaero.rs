@@ -1,10 +1,10 @@
 //! `flexair fit-aero`: fit rational function approximations to the tabulated GAFs and write
 //! the aircraft file with the fitted models.
 
+use crate::setflags::SetFlags;
 use clap::Args;
 use flexair_core::Error;
-use flexair_core::spec::AircraftSpec;
-use flexair_core::spec::load::{Format, read_file};
+use flexair_core::spec::load::Format;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
@@ -20,10 +20,12 @@ pub struct FitAeroArgs {
     /// Print the error report as JSON.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub set: SetFlags,
 }
 
 pub fn run(a: FitAeroArgs) -> Result<(), Error> {
-    let loc = read_file::<AircraftSpec>(&a.file)?;
+    let loc = a.set.load_spec(&a.file)?;
     let mut spec = loc.spec.clone();
     let gaf = spec
         .gaf
@@ -56,8 +58,14 @@ pub fn run(a: FitAeroArgs) -> Result<(), Error> {
         }
         _ => toml::to_string(&spec).map_err(|e| Error::invalid("output", e.to_string()))?,
     };
+    let sets: String = a
+        .set
+        .set
+        .iter()
+        .map(|(p, v)| format!(" --set {p}={v}"))
+        .collect();
     let header = format!(
-        "# Written by `flexair fit-aero {}`: gaf.unsteady.models fitted to gaf.unsteady.tabulated.\n",
+        "# Written by `flexair fit-aero {}{sets}`: gaf.unsteady.models fitted to gaf.unsteady.tabulated.\n",
         a.file.display()
     );
     std::fs::write(&out, format!("{header}{text}")).map_err(|source| Error::Io {

@@ -20,6 +20,8 @@ mod check;
 mod fitaero;
 mod flutter;
 mod linearize;
+mod params;
+mod setflags;
 mod simulate;
 mod trim;
 mod trimflags;
@@ -38,7 +40,11 @@ enum Command {
     Check {
         /// Aircraft file (.toml, .yaml or .yml).
         file: PathBuf,
+        #[command(flatten)]
+        set: setflags::SetFlags,
     },
+    /// List every numeric field of an aircraft: path (for `--set PATH=VALUE`), value, unit.
+    Params(params::ParamsArgs),
     /// Print the JSON Schema of the aircraft (or scenario) file format.
     Schema {
         /// Print the scenario-file schema instead.
@@ -60,7 +66,8 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Check { file } => check::run(&file),
+        Command::Check { file, set } => check::run(&file, &set),
+        Command::Params(args) => params::run(args),
         Command::Schema { scenario } => {
             let schema = if scenario {
                 serde_json::to_value(schemars_scenario()).unwrap_or_default()

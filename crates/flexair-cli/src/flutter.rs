@@ -22,6 +22,8 @@ pub enum Method {
 pub struct FlutterArgs {
     /// Aircraft file.
     pub file: PathBuf,
+    #[command(flatten)]
+    pub set: crate::setflags::SetFlags,
     /// Geometric altitude (m).
     #[arg(long)]
     pub altitude: f64,
@@ -399,7 +401,7 @@ fn job(a: &FlutterArgs) -> Result<FlutterJob, Error> {
 }
 
 pub fn run(a: FlutterArgs) -> Result<(), Error> {
-    let file = flexair_core::load_aircraft(&a.file)?;
+    let file = a.set.load(&a.file)?;
     let report = flexair_core::flutter::job::run(&file, &job(&a)?)?;
     let (result, loop_name, method) = (&report.result, report.loop_kind, report.method);
     if let Some(p) = &a.plot {

@@ -13,6 +13,8 @@ pub struct LinearizeArgs {
     /// Aircraft file.
     pub file: PathBuf,
     #[command(flatten)]
+    pub set: crate::setflags::SetFlags,
+    #[command(flatten)]
     pub target: TrimFlags,
     /// Print the JSON on stdout (instead of the modal table).
     #[arg(long)]
@@ -110,7 +112,7 @@ pub fn print_modes(modes: &[ModeInfo]) {
 }
 
 pub fn run(a: LinearizeArgs) -> Result<(), Error> {
-    let loaded = flexair_core::load_aircraft(&a.file)?;
+    let loaded = a.set.load(&a.file)?;
     let m = loaded.model.clone();
     let req = a.target.targets().request(&m)?;
     let mut eval = Evaluator::new(m.clone());

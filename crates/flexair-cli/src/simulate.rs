@@ -14,6 +14,8 @@ use std::path::PathBuf;
 pub struct SimulateArgs {
     /// Aircraft file (.toml, .yaml or .yml).
     pub file: PathBuf,
+    #[command(flatten)]
+    pub set: crate::setflags::SetFlags,
     /// Scenario file (duration, step, solver, inputs, wind); flags override it.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
@@ -112,7 +114,7 @@ fn job(a: &SimulateArgs) -> Result<SimulationJob, Error> {
 }
 
 pub fn run(a: SimulateArgs) -> Result<(), Error> {
-    let loaded = flexair_core::load_aircraft(&a.file)?;
+    let loaded = a.set.load(&a.file)?;
     let model = loaded.model.clone();
     let prepared = flexair_core::run::prepare(&loaded, &job(&a)?)?;
     if let Some(op) = &prepared.trim

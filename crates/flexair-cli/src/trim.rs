@@ -13,6 +13,8 @@ pub struct TrimArgs {
     /// Aircraft file.
     pub file: PathBuf,
     #[command(flatten)]
+    pub set: crate::setflags::SetFlags,
+    #[command(flatten)]
     pub target: TrimFlags,
     /// Print one JSON object on stdout.
     #[arg(long)]
@@ -63,7 +65,7 @@ pub fn print_log(log: &[flexair_core::trim::IterationLog]) {
 }
 
 pub fn run(a: TrimArgs) -> Result<(), Error> {
-    let loaded = flexair_core::load_aircraft(&a.file)?;
+    let loaded = a.set.load(&a.file)?;
     let m = loaded.model.clone();
     let req = a.target.targets().request(&m)?;
     let mut eval = Evaluator::new(m.clone());

@@ -183,14 +183,20 @@ pub enum SweepParameter {
 /// Rebuild a model from a (modified) spec.
 pub fn rebuild(source: Located<AircraftSpec>) -> Result<LoadedAircraft, Error> {
     let model = Arc::new(crate::model::build(&source)?);
-    Ok(LoadedAircraft { model, source })
+    Ok(LoadedAircraft {
+        model,
+        source,
+        parameters: vec![],
+    })
 }
 
 /// The same aircraft with its control laws removed (the open loop).
 pub fn open_loop(a: &LoadedAircraft) -> Result<LoadedAircraft, Error> {
     let mut s = a.source.clone();
     s.spec.control_laws.clear();
-    rebuild(s)
+    let mut open = rebuild(s)?;
+    open.parameters = a.parameters.clone();
+    Ok(open)
 }
 
 /// Index of control law `law` in the spec.

@@ -39,6 +39,9 @@ pub struct LoadedAircraft {
     pub model: Arc<model::Model>,
     /// The spec with its source text and positions.
     pub source: spec::load::Located<spec::AircraftSpec>,
+    /// The named parameters changed since the source text was loaded ([`params::apply`]), in
+    /// order: the spec holds them, the source text does not (logs record them).
+    pub parameters: Vec<(String, f64)>,
 }
 
 impl LoadedAircraft {
@@ -67,7 +70,11 @@ pub fn load_aircraft_with(
 ) -> Result<LoadedAircraft, Error> {
     let source = spec::load::read_aircraft(path)?;
     let model = Arc::new(model::build_with(&source, registry)?);
-    Ok(LoadedAircraft { model, source })
+    Ok(LoadedAircraft {
+        model,
+        source,
+        parameters: vec![],
+    })
 }
 
 /// Load and validate an aircraft given as a value with the file's structure (a Python dict,
@@ -77,7 +84,11 @@ pub fn load_aircraft_value(name: &str, value: &serde_json::Value) -> Result<Load
     let text = serde_json::to_string_pretty(value).unwrap_or_default();
     let source = spec::load::from_value(name, value, text, spec::load::Format::Yaml)?;
     let model = Arc::new(model::build(&source)?);
-    Ok(LoadedAircraft { model, source })
+    Ok(LoadedAircraft {
+        model,
+        source,
+        parameters: vec![],
+    })
 }
 
 /// Load and validate aircraft text; `file` is used in messages.
@@ -88,5 +99,9 @@ pub fn load_aircraft_str(
 ) -> Result<LoadedAircraft, Error> {
     let source = spec::load::parse_str(file, text, format)?;
     let model = Arc::new(model::build(&source)?);
-    Ok(LoadedAircraft { model, source })
+    Ok(LoadedAircraft {
+        model,
+        source,
+        parameters: vec![],
+    })
 }

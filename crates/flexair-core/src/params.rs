@@ -124,14 +124,26 @@ pub fn apply_with(
     if changes.is_empty() {
         return Ok(a.clone());
     }
-    if let Some(done) = gains_only(a, changes) {
-        return done;
-    }
+    let mut done = match gains_only(a, changes) {
+        Some(done) => done?,
+        None => rebuild(a, changes, registry)?,
+    };
+    done.parameters = a.parameters.iter().chain(changes).cloned().collect();
+    Ok(done)
+}
+
+/// The spec with `changes` set, validated into a new model.
+fn rebuild(
+    a: &LoadedAircraft,
+    changes: &[(String, f64)],
+    registry: &Registry,
+) -> Result<LoadedAircraft, Error> {
     let (source, set) = set_values(&a.source, changes)?;
     match crate::model::build_with(&source, registry) {
         Ok(model) => Ok(LoadedAircraft {
             model: Arc::new(model),
             source,
+            parameters: vec![],
         }),
         Err(Error::Config(mut errors)) => {
             annotate(&mut errors, &set);
@@ -548,6 +560,7 @@ fn gains_only(
     Some(Ok(LoadedAircraft {
         model: Arc::new(model),
         source,
+        parameters: vec![],
     }))
 }
 

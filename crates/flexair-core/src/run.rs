@@ -350,7 +350,21 @@ fn log_info(
     md.insert("atol".into(), settings.atol.to_string());
     md.insert("command_line".into(), l.command_line.clone());
     md.insert("aircraft_file".into(), l.aircraft_file.clone());
+    record_parameters(a, md);
     info
+}
+
+/// The named parameters changed since the attached aircraft text was loaded, as metadata
+/// `parameters` (`PATH=VALUE` per line), so that a log records the aircraft it ran.
+pub fn record_parameters(a: &LoadedAircraft, md: &mut std::collections::BTreeMap<String, String>) {
+    if !a.parameters.is_empty() {
+        let text: Vec<String> = a
+            .parameters
+            .iter()
+            .map(|(p, v)| format!("{p}={v}"))
+            .collect();
+        md.insert("parameters".into(), text.join("\n"));
+    }
 }
 
 impl Prepared {

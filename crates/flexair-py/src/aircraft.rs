@@ -310,6 +310,41 @@ impl PyAircraft {
         Ok(Self { loaded, path: None })
     }
 
+    /// A new aircraft with named parameters set: `changes` maps paths (as `flexair params`
+    /// lists them, e.g. `"mass.mass_kg"`, `"modes.wing_bend_1.frequency_hz"`) to numbers. The
+    /// same rules apply as to a file: an unknown path raises `InputError` naming the nearest
+    /// paths, a value that breaks a rule raises `ConfigError` located at the field's line.
+    fn with_params(&self, py: Python<'_>, changes: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let mut list = Vec::with_capacity(changes.len());
+        for (k, v) in changes.iter() {
+            let path: String = k.extract().map_err(|_| {
+                invalid(py, "with_params", "keys must be parameter paths (strings)")
+            })?;
+            let value: f64 = v
+                .extract()
+                .map_err(|_| invalid(py, format!("with_params[{path:?}]"), "expected a number"))?;
+            list.push((path, value));
+        }
+        let loaded = &self.loaded;
+        let changed = py.detach(|| loaded.with_params(&list)).py(py)?;
+        Ok(Self {
+            loaded: changed,
+            path: self.path.clone(),
+        })
+    }
+
+    /// Every numeric field with its path, value and unit, as `flexair params --json` lists
+    /// them: a list of dicts with keys `path`, `value`, `unit`.
+    fn params(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        crate::convert::to_py(py, &self.loaded.params())
+    }
+
+    /// The named parameters changed since the file was read (`with_params`), in order.
+    #[getter]
+    fn changed_params(&self) -> Vec<(String, f64)> {
+        self.loaded.parameters.clone()
+    }
+
     /// Name from the file's metadata.
     #[getter]
     fn name(&self) -> String {

@@ -44,7 +44,13 @@ impl Environment {
     /// Rigid motion, air data and the aerodynamic variables of the flight condition at the
     /// state `x` into `st` (module docs).
     #[inline]
-    pub fn evaluate(&self, blocks: &StateBlocks, reference: &Reference, x: &[f64], st: &mut EvalState) {
+    pub fn evaluate(
+        &self,
+        blocks: &StateBlocks,
+        reference: &Reference,
+        x: &[f64],
+        st: &mut EvalState,
+    ) {
         let vars = &mut st.vars;
         let qv = &x[blocks.quat.clone()];
         let c_nb = dcm_from_quat(qv);

@@ -305,5 +305,6 @@ fn log_info(a: &LoadedAircraft, t: &LogTarget, s: &VerifySettings, tag: &str) ->
     md.insert("flutter_verify".into(), tag.into());
     md.insert("command_line".into(), t.command_line.clone());
     md.insert("aircraft_file".into(), t.aircraft_file.clone());
+    crate::run::record_parameters(a, md);
     info
 }

@@ -268,7 +268,13 @@ class Aircraft:
         """Load aircraft text."""
     @staticmethod
     def from_dict(d: Mapping[str, Any], name: str = "<dict>") -> Aircraft:
-        """Load a dict with the file's structure."""
+        """Load a dict with the file's structure (errors name the dict path)."""
+    def with_params(self, changes: Mapping[str, float]) -> Aircraft:
+        """A new aircraft with named parameters set (paths as `params()` lists them)."""
+    def params(self) -> list[dict[str, Any]]:
+        """Every numeric field: dicts with keys `path`, `value`, `unit`."""
+    @property
+    def changed_params(self) -> list[tuple[str, float]]: ...
     @property
     def name(self) -> str: ...
     @property

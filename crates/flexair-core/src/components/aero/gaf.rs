@@ -121,25 +121,48 @@ pub struct Gaf {
 /// indices follow each other, gathered as one slice.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum ColRun {
-    Rigid { col: usize, kind: GafCol },
-    Surfaces { col: usize, first: usize, len: usize },
-    Modes { col: usize, first: usize, len: usize },
+    Rigid {
+        col: usize,
+        kind: GafCol,
+    },
+    Surfaces {
+        col: usize,
+        first: usize,
+        len: usize,
+    },
+    Modes {
+        col: usize,
+        first: usize,
+        len: usize,
+    },
 }
 
 /// Consecutive rows with one target: a body force or moment component, or modal rows whose
 /// modes follow each other.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum RowRun {
-    Force { row: usize, i: usize },
-    Moment { row: usize, i: usize },
-    Modes { row: usize, first: usize, len: usize },
+    Force {
+        row: usize,
+        i: usize,
+    },
+    Moment {
+        row: usize,
+        i: usize,
+    },
+    Modes {
+        row: usize,
+        first: usize,
+        len: usize,
+    },
 }
 
 fn col_runs(cols: &[GafCol]) -> Vec<ColRun> {
     let mut runs: Vec<ColRun> = Vec::new();
     for (c, col) in cols.iter().enumerate() {
         let extended = match (runs.last_mut(), *col) {
-            (Some(ColRun::Surfaces { first, len, .. }), GafCol::Surface(i)) if i == *first + *len => {
+            (Some(ColRun::Surfaces { first, len, .. }), GafCol::Surface(i))
+                if i == *first + *len =>
+            {
                 *len += 1;
                 true
             }
@@ -151,8 +174,16 @@ fn col_runs(cols: &[GafCol]) -> Vec<ColRun> {
         };
         if !extended {
             runs.push(match *col {
-                GafCol::Surface(i) => ColRun::Surfaces { col: c, first: i, len: 1 },
-                GafCol::Mode(k) => ColRun::Modes { col: c, first: k, len: 1 },
+                GafCol::Surface(i) => ColRun::Surfaces {
+                    col: c,
+                    first: i,
+                    len: 1,
+                },
+                GafCol::Mode(k) => ColRun::Modes {
+                    col: c,
+                    first: k,
+                    len: 1,
+                },
                 kind => ColRun::Rigid { col: c, kind },
             });
         }
@@ -172,7 +203,11 @@ fn row_runs(rows: &[GafRow]) -> Vec<RowRun> {
         runs.push(match *row {
             GafRow::Force(i) => RowRun::Force { row: r, i },
             GafRow::Moment(i) => RowRun::Moment { row: r, i },
-            GafRow::Mode(k) => RowRun::Modes { row: r, first: k, len: 1 },
+            GafRow::Mode(k) => RowRun::Modes {
+                row: r,
+                first: k,
+                len: 1,
+            },
         });
     }
     runs
@@ -349,7 +384,10 @@ impl Gaf {
                     xds[col] = bv * 0.0;
                 }
                 ColRun::Surfaces { col, first, len } => {
-                    let (d, dd_s) = (&st.defl[first..first + len], &st.defl_dot[first..first + len]);
+                    let (d, dd_s) = (
+                        &st.defl[first..first + len],
+                        &st.defl_dot[first..first + len],
+                    );
                     xs[col..col + len].copy_from_slice(d);
                     for (o, v) in xds[col..col + len].iter_mut().zip(dd_s) {
                         *o = bv * v;
@@ -357,7 +395,10 @@ impl Gaf {
                 }
                 ColRun::Modes { col, first, len } => {
                     xs[col..col + len].copy_from_slice(&st.eta[first..first + len]);
-                    for (o, v) in xds[col..col + len].iter_mut().zip(&st.eta_dot[first..first + len]) {
+                    for (o, v) in xds[col..col + len]
+                        .iter_mut()
+                        .zip(&st.eta_dot[first..first + len])
+                    {
                         *o = bv * v;
                     }
                 }
@@ -389,7 +430,10 @@ impl Gaf {
                 RowRun::Force { row, i } => rigid.force[i] += out[row],
                 RowRun::Moment { row, i } => rigid.moment[i] += out[row],
                 RowRun::Modes { row, first, len } => {
-                    for (q, o) in loads.q[first..first + len].iter_mut().zip(&out[row..row + len]) {
+                    for (q, o) in loads.q[first..first + len]
+                        .iter_mut()
+                        .zip(&out[row..row + len])
+                    {
                         *q += o;
                     }
                 }
@@ -480,7 +524,10 @@ impl Gaf {
             Lag::Roger { .. } if nc == 0 => {}
             Lag::Roger { roots } => {
                 for l in 0..roots.len() {
-                    let (o, z) = (&mut lag_in[l * nc..(l + 1) * nc], &lag_x[l * nc..(l + 1) * nc]);
+                    let (o, z) = (
+                        &mut lag_in[l * nc..(l + 1) * nc],
+                        &lag_x[l * nc..(l + 1) * nc],
+                    );
                     for c in 0..nc {
                         o[c] = z[c] + xi[c];
                     }

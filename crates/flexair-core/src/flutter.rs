@@ -1,4 +1,5 @@
-//! Flutter and aeroservoelastic stability (DESIGN.md section 7; `docs/flutter.md`).
+//! Flutter and aeroservoelastic stability (docs/physics.md, *Flutter and aeroservoelastic
+//! stability*; `docs/flutter.md`).
 //!
 //! **State-space sweep.** At every value of the sweep parameter (true airspeed at a fixed
 //! altitude, or the gain of one control law at a fixed airspeed) the model is linearized

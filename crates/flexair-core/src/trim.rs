@@ -1,5 +1,5 @@
 //! Trim: find an operating point where the state derivatives that must vanish do vanish
-//! (DESIGN.md section 7).
+//! (docs/physics.md, *Trim*).
 //!
 //! **Unknowns** z (a subset, depending on the manoeuvre): angle of attack alpha, sideslip beta,
 //! bank phi, pitch attitude theta, turn rate omega_t (about the NED z axis), a pull-up pitch rate
@@ -714,6 +714,105 @@ fn bounded_step(p: &[f64], q: &[f64], lo: &[f64], hi: &[f64]) -> Option<(Vec<f64
     }
 }
 
+/// J^T J and J^T r in the scaled unknowns d = S d_s (J row-major m x n).
+fn normal_equations(jac: &[f64], r: &[f64], scale: &[f64], m: usize, n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut jtj = vec![0.0; n * n];
+    let mut jtr = vec![0.0; n];
+    for i in 0..n {
+        for k in 0..m {
+            let a = jac[k * n + i] * scale[i];
+            jtr[i] += a * r[k];
+            for j in i..n {
+                jtj[i * n + j] += a * jac[k * n + j] * scale[j];
+            }
+        }
+    }
+    for i in 0..n {
+        for j in 0..i {
+            jtj[i * n + j] = jtj[j * n + i];
+        }
+    }
+    (jtj, jtr)
+}
+
+/// The Levenberg-Marquardt iteration's state.
+struct Lm {
+    z: Vec<f64>,
+    r: Vec<f64>,
+    jac: Vec<f64>,
+    work: Vec<f64>,
+    rt: Vec<f64>,
+    lambda: f64,
+}
+
+impl Lm {
+    /// The central-difference Jacobian of the residuals at z.
+    fn jacobian(&mut self, pb: &mut Problem, settings: &TrimSettings) {
+        let (m, scale) = (pb.residuals.len(), pb.scale.clone());
+        central_jacobian(
+            &mut |zz, out| pb.residual(zz, out),
+            &self.z,
+            &scale,
+            settings.fd_step,
+            m,
+            &mut self.jac,
+            &mut self.work,
+        );
+    }
+
+    /// One iteration (module docs): a bounded step that reduces |r|^2, the Marquardt parameter
+    /// growing until one does. Returns (accepted, max |scaled step|, whether clarabel was used).
+    fn iterate(&mut self, pb: &mut Problem, settings: &TrimSettings) -> (bool, f64, bool) {
+        let (n, m) = (pb.unknowns.len(), pb.residuals.len());
+        self.jacobian(pb, settings);
+        let scale = pb.scale.clone();
+        let (jtj, jtr) = normal_equations(&self.jac, &self.r, &scale, m, n);
+        let cost = 0.5 * self.r.iter().map(|v| v * v).sum::<f64>();
+        let lo: Vec<f64> = (0..n).map(|j| (pb.lb[j] - self.z[j]) / scale[j]).collect();
+        let hi: Vec<f64> = (0..n).map(|j| (pb.ub[j] - self.z[j]) / scale[j]).collect();
+        for _ in 0..30 {
+            let mut p = jtj.clone();
+            for i in 0..n {
+                p[i * n + i] += self.lambda * jtj[i * n + i].max(1e-12);
+            }
+            let Some((ds, qp)) = bounded_step(&p, &jtr, &lo, &hi) else {
+                self.lambda *= 4.0;
+                continue;
+            };
+            let zt: Vec<f64> = (0..n)
+                .map(|j| (self.z[j] + ds[j] * scale[j]).clamp(pb.lb[j], pb.ub[j]))
+                .collect();
+            pb.residual(&zt, &mut self.rt);
+            let cost_t = 0.5 * self.rt.iter().map(|v| v * v).sum::<f64>();
+            if cost_t < cost {
+                self.z = zt;
+                self.r.copy_from_slice(&self.rt);
+                self.lambda = (self.lambda / 3.0).max(1e-12);
+                return (true, inf_norm(&ds).0, qp);
+            }
+            self.lambda *= 4.0;
+            if self.lambda > 1e12 {
+                break;
+            }
+        }
+        (false, 0.0, false)
+    }
+}
+
+/// The iteration log entry after iteration `iteration`.
+fn log_entry(pb: &Problem, lm: &Lm, iteration: usize, step_norm: f64, qp: bool) -> IterationLog {
+    let (norm, worst) = inf_norm(&lm.r);
+    IterationLog {
+        iteration,
+        residual_norm: norm,
+        worst_residual: pb.residual_name(worst),
+        step_norm,
+        lambda: lm.lambda,
+        qp,
+        active_bounds: pb.active(&lm.z).iter().map(|&j| pb.unknown_name(j)).collect(),
+    }
+}
+
 /// Trim `eval`'s model for `req`. `warm` (from a previous trim of the same model and manoeuvre)
 /// replaces the built-in initial guess.
 pub fn trim(
@@ -733,228 +832,44 @@ pub fn trim(
     }
     let mut r = vec![0.0; m];
     pb.residual(&z, &mut r);
-    let mut jac = vec![0.0; m * n];
-    let mut work = vec![0.0; n + 2 * m];
-    let mut lambda = settings.lambda0;
-    let mut log = Vec::new();
-    let (mut norm, mut worst) = inf_norm(&r);
-    log.push(IterationLog {
-        iteration: 0,
-        residual_norm: norm,
-        worst_residual: pb.residual_name(worst),
-        step_norm: 0.0,
-        lambda,
-        qp: false,
-        active_bounds: pb.active(&z).iter().map(|&j| pb.unknown_name(j)).collect(),
-    });
+    let mut lm = Lm {
+        z,
+        r,
+        jac: vec![0.0; m * n],
+        work: vec![0.0; n + 2 * m],
+        rt: vec![0.0; m],
+        lambda: settings.lambda0,
+    };
+    let mut log = vec![log_entry(&pb, &lm, 0, 0.0, false)];
     let mut iterations = 0;
     let mut reason = String::new();
-    let mut rt = vec![0.0; m];
-    while norm > settings.tolerance {
+    while inf_norm(&lm.r).0 > settings.tolerance {
         if iterations >= settings.max_iterations {
             reason = format!("iteration limit {} reached", settings.max_iterations);
             break;
         }
         iterations += 1;
-        let scale = pb.scale.clone();
-        {
-            let pbr = &mut pb;
-            central_jacobian(
-                &mut |zz, out| pbr.residual(zz, out),
-                &z,
-                &scale,
-                settings.fd_step,
-                m,
-                &mut jac,
-                &mut work,
-            );
-        }
-        // Normal equations in scaled variables d = S d_s.
-        let mut jtj = vec![0.0; n * n];
-        let mut jtr = vec![0.0; n];
-        for i in 0..n {
-            for k in 0..m {
-                let a = jac[k * n + i] * scale[i];
-                jtr[i] += a * r[k];
-                for j in i..n {
-                    jtj[i * n + j] += a * jac[k * n + j] * scale[j];
-                }
-            }
-        }
-        for i in 0..n {
-            for j in 0..i {
-                jtj[i * n + j] = jtj[j * n + i];
-            }
-        }
-        let cost = 0.5 * r.iter().map(|v| v * v).sum::<f64>();
-        let lo: Vec<f64> = (0..n).map(|j| (pb.lb[j] - z[j]) / scale[j]).collect();
-        let hi: Vec<f64> = (0..n).map(|j| (pb.ub[j] - z[j]) / scale[j]).collect();
-        let mut accepted = false;
-        let mut step_norm = 0.0;
-        let mut used_qp = false;
-        for _ in 0..30 {
-            let mut p = jtj.clone();
-            for i in 0..n {
-                p[i * n + i] += lambda * jtj[i * n + i].max(1e-12);
-            }
-            let Some((ds, qp)) = bounded_step(&p, &jtr, &lo, &hi) else {
-                lambda *= 4.0;
-                continue;
-            };
-            let zt: Vec<f64> = (0..n)
-                .map(|j| (z[j] + ds[j] * scale[j]).clamp(pb.lb[j], pb.ub[j]))
-                .collect();
-            pb.residual(&zt, &mut rt);
-            let cost_t = 0.5 * rt.iter().map(|v| v * v).sum::<f64>();
-            if cost_t < cost {
-                step_norm = inf_norm(&ds).0;
-                z = zt;
-                r.copy_from_slice(&rt);
-                lambda = (lambda / 3.0).max(1e-12);
-                accepted = true;
-                used_qp = qp;
-                break;
-            }
-            lambda *= 4.0;
-            if lambda > 1e12 {
-                break;
-            }
-        }
-        (norm, worst) = inf_norm(&r);
-        log.push(IterationLog {
-            iteration: iterations,
-            residual_norm: norm,
-            worst_residual: pb.residual_name(worst),
-            step_norm,
-            lambda,
-            qp: used_qp,
-            active_bounds: pb.active(&z).iter().map(|&j| pb.unknown_name(j)).collect(),
-        });
+        let (accepted, step_norm, qp) = lm.iterate(&mut pb, settings);
+        log.push(log_entry(&pb, &lm, iterations, step_norm, qp));
         if !accepted {
             reason = "no step reduces the residual (local minimum or bound)".into();
             break;
         }
     }
-    let active = pb.active(&z);
-    let saturated_inputs: Vec<usize> = active
+    if inf_norm(&lm.r).0 > settings.tolerance {
+        return Err(failure(&mut pb, &mut lm, settings, reason, iterations, log));
+    }
+    let saturated: Vec<(String, f64)> = pb
+        .active(&lm.z)
         .iter()
         .filter(|&&j| matches!(pb.unknowns[j], Unknown::Input(_)))
-        .copied()
+        .map(|&j| (pb.unknown_name(j), lm.z[j]))
         .collect();
-    if norm > settings.tolerance {
-        let (v, unit) = pb.physical(worst, r[worst]);
-        // Where would the unknowns have to go? The unconstrained Gauss-Newton step from the
-        // final point tells which bounds stop the solver.
-        let scale = pb.scale.clone();
-        {
-            let pbr = &mut pb;
-            central_jacobian(
-                &mut |zz, out| pbr.residual(zz, out),
-                &z,
-                &scale,
-                settings.fd_step,
-                m,
-                &mut jac,
-                &mut work,
-            );
-        }
-        let mut p = vec![0.0; n * n];
-        let mut g = vec![0.0; n];
-        for i in 0..n {
-            for k in 0..m {
-                g[i] += jac[k * n + i] * scale[i] * r[k];
-                for j in 0..n {
-                    p[i * n + j] += jac[k * n + i] * scale[i] * jac[k * n + j] * scale[j];
-                }
-            }
-            p[i * n + i] += 1e-9 * p[i * n + i].max(1e-12);
-        }
-        let mut d: Vec<f64> = g.iter().map(|v| -v).collect();
-        let unconstrained_ok = crate::small_linalg::solve_in_place(&mut p, n, &mut d);
-        let show = |pb: &Problem, j: usize, val: f64| -> (f64, String) {
-            let unit = match pb.unknowns[j] {
-                Unknown::Input(i) if pb.model.inputs.signals[i].unit != "rad" => {
-                    pb.model.inputs.signals[i].unit.clone()
-                }
-                Unknown::Eta(_) => "-".to_string(),
-                Unknown::TurnRate | Unknown::PitchRate => "deg/s".to_string(),
-                _ => "deg".to_string(),
-            };
-            let v = if unit == "deg" || unit == "deg/s" {
-                val.to_degrees()
-            } else {
-                val
-            };
-            ((v * 100.0).round() / 100.0, unit)
-        };
-        let mut saturated: Vec<(String, f64, String)> = Vec::new();
-        for j in 0..n {
-            if matches!(pb.unknowns[j], Unknown::Eta(_)) {
-                continue;
-            }
-            let wants = z[j]
-                + if unconstrained_ok {
-                    d[j] * scale[j]
-                } else {
-                    0.0
-                };
-            let at_lb = z[j] <= pb.lb[j] + 1e-9 * scale[j];
-            let at_ub = z[j] >= pb.ub[j] - 1e-9 * scale[j];
-            let beyond = wants < pb.lb[j] - 1e-6 * scale[j] || wants > pb.ub[j] + 1e-6 * scale[j];
-            if at_lb || at_ub || beyond {
-                let limit = if at_lb || wants < pb.lb[j] {
-                    pb.lb[j]
-                } else {
-                    pb.ub[j]
-                };
-                let (lv, unit) = show(&pb, j, limit);
-                let name = if beyond && !(at_lb || at_ub) {
-                    let (wv, _) = show(&pb, j, wants);
-                    format!("{} (would need {wv} {unit})", pb.unknown_name(j))
-                } else {
-                    pb.unknown_name(j)
-                };
-                saturated.push((name, lv, unit));
-            }
-        }
-        if saturated.is_empty() {
-            let alpha = pb
-                .unknowns
-                .iter()
-                .position(|u| *u == Unknown::Alpha)
-                .map(|j| z[j].to_degrees())
-                .unwrap_or(0.0);
-            reason = format!(
-                "{reason}; the residual is at a minimum away from all bounds, at alpha = {alpha:.2} deg (maximum lift reached, or a control without authority)"
-            );
-        }
-        if m > n {
-            reason = format!(
-                "{reason}; {m} conditions but only {n} unknowns: the aircraft lacks a control for this manoeuvre (e.g. a rudder for a coordinated turn or sideslip)"
-            );
-        }
-        return Err(Error::Trim(Box::new(TrimFailure {
-            reason,
-            iterations,
-            residual_norm: norm,
-            worst_residual: (
-                format!("{} residual", pb.residual_name(worst)),
-                v,
-                unit.into(),
-            ),
-            saturated,
-            log,
-        })));
-    }
-    pb.assemble(&z);
+    pb.assemble(&lm.z);
     let (x, u) = (pb.x.clone(), pb.u.clone());
     let mut dx = vec![0.0; x.len()];
     let mut y = vec![0.0; pb.model.n_outputs()];
     pb.eval.eval(0.0, &x, &u, &mut dx, Some(&mut y), None);
-    let saturated = saturated_inputs
-        .iter()
-        .map(|&j| (pb.unknown_name(j), z[j]))
-        .collect();
     Ok(OperatingPoint {
         request: req.clone(),
         x,
@@ -962,10 +877,118 @@ pub fn trim(
         y,
         dx,
         iterations,
-        residual_norm: norm,
+        residual_norm: inf_norm(&lm.r).0,
         log,
         saturated,
     })
+}
+
+/// Why the trim failed (module docs): the largest residual in physical units, and where the
+/// unconstrained Gauss-Newton step from the final point would take the unknowns, which tells
+/// which bounds stop the solver.
+fn failure(
+    pb: &mut Problem,
+    lm: &mut Lm,
+    settings: &TrimSettings,
+    mut reason: String,
+    iterations: usize,
+    log: Vec<IterationLog>,
+) -> Error {
+    let (n, m) = (pb.unknowns.len(), pb.residuals.len());
+    let (norm, worst) = inf_norm(&lm.r);
+    let (v, unit) = pb.physical(worst, lm.r[worst]);
+    lm.jacobian(pb, settings);
+    let (z, scale) = (lm.z.clone(), pb.scale.clone());
+    let mut p = vec![0.0; n * n];
+    let mut g = vec![0.0; n];
+    for i in 0..n {
+        for k in 0..m {
+            g[i] += lm.jac[k * n + i] * scale[i] * lm.r[k];
+            for j in 0..n {
+                p[i * n + j] += lm.jac[k * n + i] * scale[i] * lm.jac[k * n + j] * scale[j];
+            }
+        }
+        p[i * n + i] += 1e-9 * p[i * n + i].max(1e-12);
+    }
+    let mut d: Vec<f64> = g.iter().map(|v| -v).collect();
+    let unconstrained_ok = crate::small_linalg::solve_in_place(&mut p, n, &mut d);
+    let mut saturated: Vec<(String, f64, String)> = Vec::new();
+    for j in 0..n {
+        if matches!(pb.unknowns[j], Unknown::Eta(_)) {
+            continue;
+        }
+        let wants = z[j]
+            + if unconstrained_ok {
+                d[j] * scale[j]
+            } else {
+                0.0
+            };
+        let at_lb = z[j] <= pb.lb[j] + 1e-9 * scale[j];
+        let at_ub = z[j] >= pb.ub[j] - 1e-9 * scale[j];
+        let beyond = wants < pb.lb[j] - 1e-6 * scale[j] || wants > pb.ub[j] + 1e-6 * scale[j];
+        if at_lb || at_ub || beyond {
+            let limit = if at_lb || wants < pb.lb[j] {
+                pb.lb[j]
+            } else {
+                pb.ub[j]
+            };
+            let (lv, unit) = display(pb, j, limit);
+            let name = if beyond && !(at_lb || at_ub) {
+                let (wv, _) = display(pb, j, wants);
+                format!("{} (would need {wv} {unit})", pb.unknown_name(j))
+            } else {
+                pb.unknown_name(j)
+            };
+            saturated.push((name, lv, unit));
+        }
+    }
+    if saturated.is_empty() {
+        let alpha = pb
+            .unknowns
+            .iter()
+            .position(|u| *u == Unknown::Alpha)
+            .map(|j| z[j].to_degrees())
+            .unwrap_or(0.0);
+        reason = format!(
+            "{reason}; the residual is at a minimum away from all bounds, at alpha = {alpha:.2} deg (maximum lift reached, or a control without authority)"
+        );
+    }
+    if m > n {
+        reason = format!(
+            "{reason}; {m} conditions but only {n} unknowns: the aircraft lacks a control for this manoeuvre (e.g. a rudder for a coordinated turn or sideslip)"
+        );
+    }
+    Error::Trim(Box::new(TrimFailure {
+        reason,
+        iterations,
+        residual_norm: norm,
+        worst_residual: (
+            format!("{} residual", pb.residual_name(worst)),
+            v,
+            unit.into(),
+        ),
+        saturated,
+        log,
+    }))
+}
+
+/// Unknown `j`'s value `val` in display units (deg, deg/s, or the input's unit), rounded to
+/// 0.01.
+fn display(pb: &Problem, j: usize, val: f64) -> (f64, String) {
+    let unit = match pb.unknowns[j] {
+        Unknown::Input(i) if pb.model.inputs.signals[i].unit != "rad" => {
+            pb.model.inputs.signals[i].unit.clone()
+        }
+        Unknown::Eta(_) => "-".to_string(),
+        Unknown::TurnRate | Unknown::PitchRate => "deg/s".to_string(),
+        _ => "deg".to_string(),
+    };
+    let v = if unit == "deg" || unit == "deg/s" {
+        val.to_degrees()
+    } else {
+        val
+    };
+    ((v * 100.0).round() / 100.0, unit)
 }
 
 fn warm_start(pb: &Problem, w: &OperatingPoint, z: &mut [f64]) {

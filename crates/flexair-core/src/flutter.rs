@@ -974,13 +974,13 @@ struct End {
     trim: Option<OperatingPoint>,
 }
 
-/// Stability sweep of `aircraft` over `values` of `parameter` (module docs).
-pub fn sweep(
+/// Values finite and strictly increasing, positive airspeeds, a known law (module docs).
+fn check_sweep(
     aircraft: &LoadedAircraft,
     parameter: &SweepParameter,
     values: &[f64],
     opts: &FlutterOptions,
-) -> Result<FlutterResult, Error> {
+) -> Result<(), Error> {
     opts.validate()?;
     if values.is_empty() {
         return Err(Error::invalid("sweep", "no sweep values"));
@@ -1012,14 +1012,17 @@ pub fn sweep(
             }
         }
     }
-    let fam = Family {
-        base: aircraft,
-        parameter,
-        opts,
-    };
-    let mut warnings = Vec::new();
-    let mut count = EigenCount::default();
-    // Phase 1 (sequential, warm-started): operating states.
+    Ok(())
+}
+
+/// The operating states along the sweep (sequential, each warm-started from the previous
+/// trim); the sweep is truncated (with a warning) at the first point that cannot be trimmed.
+#[allow(clippy::type_complexity)]
+fn operating_states(
+    fam: &Family,
+    values: &[f64],
+    warnings: &mut Vec<String>,
+) -> Result<Vec<(Arc<Model>, f64, OperatingState)>, Error> {
     let mut states: Vec<(Arc<Model>, f64, OperatingState)> = Vec::with_capacity(values.len());
     for (i, &p) in values.iter().enumerate() {
         let warm = states.last().and_then(|s| s.2.trim.as_ref());
@@ -1037,27 +1040,134 @@ pub fn sweep(
             }
         }
     }
-    let np = states.len();
-    let threads = opts.n_threads();
-    let air = Atmosphere::new().at_geometric(opts.altitude);
-    let point = |p: f64, v: f64| SweepPoint {
+    Ok(states)
+}
+
+/// The sweep point of parameter `p` at airspeed `v` and the analysis altitude.
+fn sweep_point(air: &crate::atmosphere::AirState, p: f64, v: f64) -> SweepPoint {
+    SweepPoint {
         parameter: p,
         airspeed: v,
         mach: v / air.speed_of_sound,
         qbar: 0.5 * air.density * v * v,
+    }
+}
+
+/// The tracking of the eigenvalues from point to point (module docs).
+#[derive(Default)]
+struct Tracker {
+    tracks: Vec<Vec<C>>,
+    /// Vectors of the tracks at the last point: track t has row `cur_row[t]` of `cur_shapes`.
+    cur_shapes: track::Shapes,
+    cur_row: Vec<usize>,
+    label: Vec<String>,
+    state_names: Vec<String>,
+    state_roles: Vec<StateRole>,
+    /// Crossings: track -> (lo end, hi end).
+    crossing: Vec<Option<(End, End)>>,
+    start_growing: Vec<bool>,
+    prev_trim: Option<OperatingPoint>,
+}
+
+impl Tracker {
+    /// The first point: labels (from the open loop for a closed-loop model) and one track per
+    /// eigenvalue.
+    fn first(&mut self, fam: &Family, p0: f64, m: &Model, ev: &Evaluated) -> Result<(), Error> {
+        let n = ev.vals.len();
+        self.label = labels(m, ev)?;
+        if !m.control_laws.is_empty() {
+            let open = std::mem::take(&mut self.label);
+            self.label = closed_loop_labels(fam, p0, ev, open)?;
+        }
+        self.state_names = ev.sys.states().names();
+        self.state_roles = ev.sys.roles();
+        self.tracks = ev.vals.iter().map(|&l| vec![l]).collect();
+        self.crossing = vec![None; n];
+        self.start_growing = ev.vals.iter().map(|&l| growing(l)).collect();
+        self.cur_shapes = track::Shapes::new(&ev.vecs);
+        self.cur_row = (0..n).collect();
+        self.prev_trim = ev.sys.state.trim.clone();
+        Ok(())
+    }
+
+    /// Point `i` (> 0) of `values`: assign its eigenpairs to the tracks and note the first
+    /// interval where a track starts to grow.
+    fn next(&mut self, values: &[f64], i: usize, mut ev: Evaluated) -> Result<(), Error> {
+        if ev.vals.len() != self.tracks.len() {
+            return Err(Error::invalid(
+                "sweep",
+                format!(
+                    "the number of states changed along the sweep ({} -> {})",
+                    self.tracks.len(),
+                    ev.vals.len()
+                ),
+            ));
+        }
+        let prev_vals: Vec<C> = self.tracks.iter().map(|t| t[t.len() - 1]).collect();
+        let shapes = ev
+            .shapes
+            .take()
+            .ok_or_else(|| Error::invalid("sweep", "internal: a point without tracking shapes"))?;
+        let perm = track::assign_shapes(
+            &prev_vals,
+            &self.cur_shapes,
+            &self.cur_row,
+            &ev.vals,
+            &shapes,
+        );
+        for (t, &j) in perm.iter().enumerate() {
+            let val = ev.vals[j];
+            if self.crossing[t].is_none()
+                && !self.start_growing[t]
+                && growing(val)
+                && !growing(prev_vals[t])
+                && !not_searched(&self.label[t])
+            {
+                self.crossing[t] = Some((
+                    End {
+                        p: values[i - 1],
+                        val: prev_vals[t],
+                        vec: self.cur_shapes.vector(self.cur_row[t]),
+                        trim: self.prev_trim.clone(),
+                    },
+                    End {
+                        p: values[i],
+                        val,
+                        vec: shapes.vector(j),
+                        trim: None,
+                    },
+                ));
+            }
+            self.tracks[t].push(val);
+        }
+        self.cur_shapes = shapes;
+        self.cur_row = perm;
+        self.prev_trim = ev.sys.state.trim.clone();
+        Ok(())
+    }
+}
+
+/// Stability sweep of `aircraft` over `values` of `parameter` (module docs).
+pub fn sweep(
+    aircraft: &LoadedAircraft,
+    parameter: &SweepParameter,
+    values: &[f64],
+    opts: &FlutterOptions,
+) -> Result<FlutterResult, Error> {
+    check_sweep(aircraft, parameter, values, opts)?;
+    let fam = Family {
+        base: aircraft,
+        parameter,
+        opts,
     };
+    let mut warnings = Vec::new();
+    let mut count = EigenCount::default();
+    let states = operating_states(&fam, values, &mut warnings)?;
+    let np = states.len();
+    let threads = opts.n_threads();
+    let air = Atmosphere::new().at_geometric(opts.altitude);
     let mut points = Vec::with_capacity(np);
-    let mut tracks: Vec<Vec<C>> = Vec::new();
-    // Vectors of the tracks at the last point: track t has row cur_row[t] of cur_shapes.
-    let mut cur_shapes = track::Shapes::default();
-    let mut cur_row: Vec<usize> = Vec::new();
-    let mut label: Vec<String> = Vec::new();
-    let mut state_names: Vec<String> = Vec::new();
-    let mut state_roles: Vec<StateRole> = Vec::new();
-    // Crossings: track -> (lo end, hi end).
-    let mut crossing: Vec<Option<(End, End)>> = Vec::new();
-    let mut start_growing: Vec<bool> = Vec::new();
-    let mut prev_trim: Option<OperatingPoint> = None;
+    let mut tr = Tracker::default();
     let batch = threads.max(1) * POINTS_PER_THREAD;
     let mut warm: Vec<WarmStart> = vec![WarmStart::default(); threads.max(1)];
     // Batches of consecutive points are evaluated in parallel; while the workers evaluate
@@ -1103,71 +1213,15 @@ pub fn sweep(
             let tracked = (|| -> Result<(), Error> {
                 for (k, ev) in evs.into_iter().enumerate() {
                     let i = idx + k;
-                    let mut ev = ev?;
+                    let ev = ev?;
                     count.add(ev.decoupled);
                     let (ref m, v, _) = states[i];
-                    points.push(point(values[i], v));
+                    points.push(sweep_point(&air, values[i], v));
                     if i == 0 {
-                        let n = ev.vals.len();
-                        label = labels(m, &ev)?;
-                        if !m.control_laws.is_empty() {
-                            let open = std::mem::take(&mut label);
-                            label = closed_loop_labels(&fam, values[0], &ev, open)?;
-                        }
-                        state_names = ev.sys.states().names();
-                        state_roles = ev.sys.roles();
-                        tracks = ev.vals.iter().map(|&l| vec![l]).collect();
-                        crossing = vec![None; n];
-                        start_growing = ev.vals.iter().map(|&l| growing(l)).collect();
-                        cur_shapes = track::Shapes::new(&ev.vecs);
-                        cur_row = (0..n).collect();
-                        prev_trim = ev.sys.state.trim.clone();
-                        continue;
+                        tr.first(&fam, values[0], m, &ev)?;
+                    } else {
+                        tr.next(values, i, ev)?;
                     }
-                    if ev.vals.len() != tracks.len() {
-                        return Err(Error::invalid(
-                            "sweep",
-                            format!(
-                                "the number of states changed along the sweep ({} -> {})",
-                                tracks.len(),
-                                ev.vals.len()
-                            ),
-                        ));
-                    }
-                    let prev_vals: Vec<C> = tracks.iter().map(|t| t[t.len() - 1]).collect();
-                    let shapes = ev.shapes.take().ok_or_else(|| {
-                        Error::invalid("sweep", "internal: a point without tracking shapes")
-                    })?;
-                    let perm =
-                        track::assign_shapes(&prev_vals, &cur_shapes, &cur_row, &ev.vals, &shapes);
-                    for (t, &j) in perm.iter().enumerate() {
-                        let val = ev.vals[j];
-                        if crossing[t].is_none()
-                            && !start_growing[t]
-                            && growing(val)
-                            && !growing(prev_vals[t])
-                            && !not_searched(&label[t])
-                        {
-                            crossing[t] = Some((
-                                End {
-                                    p: values[i - 1],
-                                    val: prev_vals[t],
-                                    vec: cur_shapes.vector(cur_row[t]),
-                                    trim: prev_trim.clone(),
-                                },
-                                End {
-                                    p: values[i],
-                                    val,
-                                    vec: shapes.vector(j),
-                                    trim: None,
-                                },
-                            ));
-                        }
-                        tracks[t].push(val);
-                    }
-                    cur_shapes = shapes;
-                    cur_row = perm;
-                    prev_trim = ev.sys.state.trim.clone();
                 }
                 Ok(())
             })();
@@ -1179,29 +1233,93 @@ pub fn sweep(
         pending = next_evs;
         idx = end;
     }
-    drop(cur_shapes);
-    // Reported tracks.
-    let reported: Vec<bool> = tracks
+    tr.cur_shapes = track::Shapes::default();
+    finish_sweep(&fam, tr, points, warnings, count, &air)
+}
+
+/// The reported tracks, the refined onsets and the result of a tracked sweep.
+fn finish_sweep(
+    fam: &Family,
+    mut tr: Tracker,
+    points: Vec<SweepPoint>,
+    warnings: Vec<String>,
+    mut count: EigenCount,
+    air: &crate::atmosphere::AirState,
+) -> Result<FlutterResult, Error> {
+    let (parameter, opts) = (fam.parameter, fam.opts);
+    let reported: Vec<bool> = tr
+        .tracks
         .iter()
         .map(|t| t[0].1 >= 0.0 || t.iter().any(|v| v.1 == 0.0))
         .collect();
-    let mut names: Vec<String> = label.clone();
+    let mut names: Vec<String> = tr.label.clone();
     make_unique(&mut names);
-    let unstable_at_start: Vec<String> = (0..tracks.len())
-        .filter(|&t| reported[t] && start_growing[t])
+    let unstable_at_start: Vec<String> = (0..tr.tracks.len())
+        .filter(|&t| reported[t] && tr.start_growing[t])
         .map(|t| names[t].clone())
         .collect();
-    // Refine the crossings.
     let mut instabilities = Vec::new();
-    for t in 0..tracks.len() {
+    for t in 0..tr.tracks.len() {
         if !reported[t] {
             continue;
         }
-        let Some((lo, hi)) = crossing[t].clone() else {
+        let Some((lo, hi)) = tr.crossing[t].clone() else {
             continue;
         };
-        let (lo, hi, steps) = refine(&fam, lo, hi, opts, &mut count)?;
+        let (lo, hi, steps) = refine(fam, lo, hi, opts, &mut count)?;
         let (m, vh) = fam.at(hi.p)?;
+        let onset = Onset {
+            lo,
+            hi,
+            steps,
+            name: names[t].clone(),
+            label: &tr.label[t],
+        };
+        instabilities.push(onset.instability(parameter, &m, vh, &tr.state_roles, air));
+    }
+    instabilities.sort_by(|a, b| a.parameter.total_cmp(&b.parameter));
+    let modes = (0..tr.tracks.len())
+        .filter(|&t| reported[t])
+        .map(|t| TrackedMode {
+            name: names[t].clone(),
+            values: std::mem::take(&mut tr.tracks[t]),
+        })
+        .collect();
+    Ok(FlutterResult {
+        parameter: parameter.clone(),
+        clamped: opts.clamped,
+        altitude: opts.altitude,
+        tolerance: opts.tolerance,
+        points,
+        modes,
+        instabilities,
+        unstable_at_start,
+        states: tr.state_names,
+        warnings,
+        eigensolver: count,
+    })
+}
+
+/// A refined bracket of one track.
+struct Onset<'a> {
+    lo: End,
+    hi: End,
+    steps: usize,
+    name: String,
+    label: &'a str,
+}
+
+impl Onset<'_> {
+    /// The instability: the zero of Re interpolated linearly in the bracket (module docs).
+    fn instability(
+        self,
+        parameter: &SweepParameter,
+        m: &Model,
+        vh: f64,
+        roles: &[StateRole],
+        air: &crate::atmosphere::AirState,
+    ) -> Instability {
+        let (lo, hi) = (&self.lo, &self.hi);
         let tt = if hi.val.0 != lo.val.0 {
             (-lo.val.0 / (hi.val.0 - lo.val.0)).clamp(0.0, 1.0)
         } else {
@@ -1218,55 +1336,28 @@ pub fn sweep(
         } else {
             InstabilityKind::Flutter
         };
-        let sp = point(p, v);
-        instabilities.push(Instability {
+        let flutter = kind == InstabilityKind::Flutter;
+        let sp = sweep_point(air, p, v);
+        Instability {
             kind,
-            mode: names[t].clone(),
+            mode: self.name,
             parameter: p,
             airspeed: v,
             mach: sp.mach,
             qbar: sp.qbar,
-            frequency_hz: if kind == InstabilityKind::Flutter {
+            frequency_hz: if flutter {
                 im / (2.0 * std::f64::consts::PI)
             } else {
                 0.0
             },
-            eigenvalue: (
-                0.0,
-                if kind == InstabilityKind::Flutter {
-                    im
-                } else {
-                    0.0
-                },
-            ),
+            eigenvalue: (0.0, if flutter { im } else { 0.0 }),
             bracket: (lo.p, hi.p),
-            bisections: steps,
-            flight_mechanics: is_flight_mechanics(&label[t]),
-            dominant_mode: dominant_mode(&m, &state_roles, &hi.vec),
-            eigenvector: hi.vec,
-        });
+            bisections: self.steps,
+            flight_mechanics: is_flight_mechanics(self.label),
+            dominant_mode: dominant_mode(m, roles, &hi.vec),
+            eigenvector: self.hi.vec,
+        }
     }
-    instabilities.sort_by(|a, b| a.parameter.total_cmp(&b.parameter));
-    let modes = (0..tracks.len())
-        .filter(|&t| reported[t])
-        .map(|t| TrackedMode {
-            name: names[t].clone(),
-            values: std::mem::take(&mut tracks[t]),
-        })
-        .collect();
-    Ok(FlutterResult {
-        parameter: parameter.clone(),
-        clamped: opts.clamped,
-        altitude: opts.altitude,
-        tolerance: opts.tolerance,
-        points,
-        modes,
-        instabilities,
-        unstable_at_start,
-        states: state_names,
-        warnings,
-        eigensolver: count,
-    })
 }
 
 /// Bisect a bracket (lo not growing, hi growing) to the tolerance.

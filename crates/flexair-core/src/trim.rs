@@ -715,7 +715,13 @@ fn bounded_step(p: &[f64], q: &[f64], lo: &[f64], hi: &[f64]) -> Option<(Vec<f64
 }
 
 /// J^T J and J^T r in the scaled unknowns d = S d_s (J row-major m x n).
-fn normal_equations(jac: &[f64], r: &[f64], scale: &[f64], m: usize, n: usize) -> (Vec<f64>, Vec<f64>) {
+fn normal_equations(
+    jac: &[f64],
+    r: &[f64],
+    scale: &[f64],
+    m: usize,
+    n: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let mut jtj = vec![0.0; n * n];
     let mut jtr = vec![0.0; n];
     for i in 0..n {
@@ -809,7 +815,11 @@ fn log_entry(pb: &Problem, lm: &Lm, iteration: usize, step_norm: f64, qp: bool) 
         step_norm,
         lambda: lm.lambda,
         qp,
-        active_bounds: pb.active(&lm.z).iter().map(|&j| pb.unknown_name(j)).collect(),
+        active_bounds: pb
+            .active(&lm.z)
+            .iter()
+            .map(|&j| pb.unknown_name(j))
+            .collect(),
     }
 }
 

@@ -260,3 +260,46 @@ fn component_errors_are_located_and_unknown_kinds_refused() {
     let err = load(&missing, &registry()).unwrap_err().to_string();
     assert!(err.contains("needs point `tail`"), "{err}");
 }
+
+/// The evaluation, trim and linearization reach the aerodynamic model only through its
+/// interface: the same model behind the trait object (`Aerodynamics::Other`) gives the same
+/// bits as the direct call.
+#[test]
+fn an_aerodynamic_model_behind_the_trait_object_gives_the_same_results() {
+    use flexair_core::model::Aerodynamics;
+    use flexair_core::trim::{TrimRequest, TrimSettings, trim};
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../");
+    for file in [
+        "aircraft/transport.toml",
+        "tests/golden/features_qs.toml",
+        "tests/golden/features_ms.toml",
+    ] {
+        let a = flexair_core::load_aircraft(&std::path::Path::new(root).join(file)).unwrap();
+        let Aerodynamics::BuildUpGaf(bg) = &a.model.aero else {
+            panic!("{file}: the built-in aerodynamic model");
+        };
+        let mut other = (*a.model).clone();
+        other.aero = Aerodynamics::Other(Arc::new((**bg).clone()));
+        let (m1, m2) = (a.model.clone(), Arc::new(other));
+        let (mut e1, mut e2) = (Evaluator::new(m1.clone()), Evaluator::new(m2.clone()));
+        let x = e1.initial_state();
+        assert_eq!(x, e2.initial_state(), "{file}");
+        let u = m1.initial.inputs.clone();
+        assert_eq!(
+            e1.evaluate_all(0.0, &x, &u),
+            e2.evaluate_all(0.0, &x, &u),
+            "{file}"
+        );
+        let req = TrimRequest::level(m1.initial.airspeed, -m1.initial.pos_n.z);
+        let o1 = trim(&mut e1, &req, &TrimSettings::default(), None).unwrap();
+        let o2 = trim(&mut e2, &req, &TrimSettings::default(), None).unwrap();
+        assert_eq!(
+            (o1.x.clone(), o1.u.clone()),
+            (o2.x.clone(), o2.u.clone()),
+            "{file}"
+        );
+        let l1 = linearize(&mut e1, &o1.x, &o1.u).unwrap();
+        let l2 = linearize(&mut e2, &o2.x, &o2.u).unwrap();
+        assert_eq!(l1.a, l2.a, "{file}");
+    }
+}

@@ -342,7 +342,7 @@ fn gain_fast_path_is_bit_identical_to_a_rebuild() {
     for g in [1.3, -0.25, 0.0] {
         let fast = set(&a, &[("control_laws.q_damper.gain", g)]).unwrap();
         // The fast path patches a copy of the model (the aerodynamics are shared, not rebuilt).
-        assert!(Arc::ptr_eq(&fast.model.aero, &a.model.aero));
+        assert!(fast.model.aero.ptr_eq(&a.model.aero));
         assert_eq!(fast.source.spec.control_laws[0].gain, g);
         // The same change with a rebuild: from the text, and through the rebuilding route.
         let text = load_str(&small_with_law(g)).unwrap();
@@ -351,7 +351,7 @@ fn gain_fast_path_is_bit_identical_to_a_rebuild() {
             &[("control_laws.q_damper.gain", g), ("mass.mass_kg", 5000.0)],
         )
         .unwrap();
-        assert!(!Arc::ptr_eq(&rebuilt.model.aero, &a.model.aero));
+        assert!(!rebuilt.model.aero.ptr_eq(&a.model.aero));
         let bits = evaluation_bits(&fast.model);
         assert_eq!(bits, evaluation_bits(&text.model), "gain {g}: fast vs file");
         assert_eq!(

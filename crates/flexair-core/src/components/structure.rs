@@ -9,7 +9,7 @@
 //! ([`Structure::residualize`]). Truncated modes were removed with their shapes and GAF rows
 //! and columns when the model was built.
 
-use crate::components::Scratch;
+use crate::components::aero::AeroScratch;
 use crate::dynamics::loads::Loads;
 use crate::dynamics::state::EvalState;
 use crate::model::Model;
@@ -151,7 +151,7 @@ impl Structure {
     pub fn residualize(
         model: &Model,
         st: &mut EvalState,
-        aero: &mut dyn Scratch,
+        aero: &mut AeroScratch,
         loads: &mut Loads,
         w: &mut ResidualWork,
     ) -> u32 {
@@ -199,7 +199,7 @@ impl Structure {
     pub fn quasi_static_rows(
         model: &Model,
         st: &mut EvalState,
-        aero: &mut dyn Scratch,
+        aero: &mut AeroScratch,
         main: &mut Loads,
         tmp: &mut Loads,
     ) {
@@ -212,7 +212,7 @@ impl Structure {
 
 /// The quasi-static loads at the current modal displacements: aerodynamics without rates or
 /// lags, and the point loads of the engines (their points moved to the current eta).
-fn quasi_static_loads(model: &Model, st: &mut EvalState, aero: &mut dyn Scratch, out: &mut Loads) {
+fn quasi_static_loads(model: &Model, st: &mut EvalState, aero: &mut AeroScratch, out: &mut Loads) {
     out.clear();
     st.points
         .update(&model.structure.points, &st.eta, &st.eta_dot);

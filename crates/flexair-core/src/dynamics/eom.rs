@@ -14,7 +14,7 @@
 
 use super::loads::Loads;
 use super::state::EvalState;
-use crate::components::Scratch;
+use crate::components::aero::AeroScratch;
 use crate::model::Model;
 use crate::small_linalg::solve_in_place;
 use nalgebra::Vector3;
@@ -50,7 +50,7 @@ pub fn modal(
     model: &Model,
     st: &mut EvalState,
     loads: &mut Loads,
-    aero: &mut dyn Scratch,
+    aero: &mut AeroScratch,
     w: &mut ModalWork,
     dx: &mut [f64],
 ) {

@@ -24,7 +24,7 @@ pub use eom::QUAT_GAIN;
 pub use kinematics::{dcm_from_quat, euler_from_dcm, quat_from_euler};
 
 use crate::components::Scratch;
-use crate::components::aero::AeroIo;
+use crate::components::aero::{AeroIo, AeroScratch};
 use crate::components::structure::{ModeRole, ResidualWork, Structure};
 use crate::dynamics::kinematics::{PointKinematics, PointNeed};
 use crate::dynamics::loads::Loads;
@@ -56,7 +56,7 @@ struct Work {
     loads: Loads,
     /// Quasi-static loads (residualized modes).
     tmp: Loads,
-    aero: Box<dyn Scratch>,
+    aero: AeroScratch,
     residual: ResidualWork,
     modal: crate::dynamics::eom::ModalWork,
     components: Vec<Box<dyn Scratch>>,
@@ -259,7 +259,7 @@ impl Evaluator {
         }
         let mut dx = vec![0.0; x.len()];
         self.eval(0.0, x, u, &mut dx, None, None);
-        model.aero.equilibrium(self.w.aero.as_mut(), &mut x[lags]);
+        model.aero.equilibrium(&mut self.w.aero, &mut x[lags]);
     }
 
     /// Evaluate derivatives into `dx`, and optionally outputs `y` and loads.
@@ -309,7 +309,7 @@ impl Work {
         model.actuators.positions(x, u, st);
         model.propulsion.thrust(x, u, st);
         self.loads.clear();
-        let aero = self.aero.as_mut();
+        let aero = &mut self.aero;
         let outside = model
             .aero
             .begin(st, aero, &mut self.loads.sources[Loads::AERO]);

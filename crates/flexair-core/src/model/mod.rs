@@ -16,7 +16,7 @@ pub use layout::{
 pub use crate::components::Installed;
 pub use crate::components::actuators::{Actuator, Actuators, Surface};
 pub use crate::components::aero::gaf::{Gaf, GafCol, GafNode, GafRow, Lag};
-pub use crate::components::aero::{AeroModel, AeroStructure, BuildUpGaf};
+pub use crate::components::aero::{AeroModel, AeroStructure, Aerodynamics, BuildUpGaf};
 pub use crate::components::control_laws::{ControlLaw, ControlLaws, FeedbackSignal};
 pub use crate::components::propulsion::{Engine, Propulsion};
 pub use crate::components::sensors::{Sensor, Sensors};
@@ -111,7 +111,7 @@ pub struct Model {
     /// Sensors.
     pub sensors: Sensors,
     /// The aerodynamic model.
-    pub aero: Arc<dyn AeroModel>,
+    pub aero: Aerodynamics,
     /// Feedback laws.
     pub control_laws: ControlLaws,
     /// Registered components ([`crate::components::Component`]).
@@ -147,10 +147,13 @@ impl Model {
     }
     /// The GAF of a [`BuildUpGaf`] aerodynamic model, if any.
     pub fn gaf(&self) -> Option<&Gaf> {
-        self.aero
-            .as_any()
-            .downcast_ref::<BuildUpGaf>()
-            .and_then(|a| a.gaf.as_ref())
+        match &self.aero {
+            Aerodynamics::BuildUpGaf(a) => a.gaf.as_ref(),
+            Aerodynamics::Other(a) => a
+                .as_any()
+                .downcast_ref::<BuildUpGaf>()
+                .and_then(|a| a.gaf.as_ref()),
+        }
     }
 }
 

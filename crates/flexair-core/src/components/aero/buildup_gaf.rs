@@ -25,13 +25,13 @@ pub struct BuildUpGaf {
 
 /// Scratch space of [`BuildUpGaf`].
 #[derive(Debug, Clone)]
-struct Work {
+pub struct BuildUpGafWork {
     gaf: Option<GafWork>,
 }
 
-fn work(s: &mut dyn Scratch) -> &mut Work {
+fn work(s: &mut dyn Scratch) -> &mut BuildUpGafWork {
     s.as_any_mut()
-        .downcast_mut::<Work>()
+        .downcast_mut::<BuildUpGafWork>()
         .expect("scratch space of a BuildUpGaf")
 }
 
@@ -68,6 +68,94 @@ impl BuildUpGaf {
     }
 }
 
+/// The model's evaluation on its own scratch type (what [`super::Aerodynamics`] calls
+/// directly, and the [`AeroModel`] implementation after its downcast).
+impl BuildUpGaf {
+    /// Fresh scratch space.
+    pub fn work(&self) -> BuildUpGafWork {
+        BuildUpGafWork {
+            gaf: self
+                .gaf
+                .as_ref()
+                .map(|g| GafWork::new(g, self.stiffness.len())),
+        }
+    }
+
+    /// [`AeroModel::begin`].
+    #[inline]
+    pub fn begin_in(
+        &self,
+        st: &EvalState,
+        w: &mut BuildUpGafWork,
+        rigid: &mut SourceLoads,
+    ) -> bool {
+        let mut outside = false;
+        if let (Some(g), Some(w)) = (&self.gaf, w.gaf.as_mut()) {
+            let (wt, out) = g.weights(st.vars[var::MACH]);
+            w.w = wt;
+            outside = out;
+        }
+        *rigid = self.rigid.loads(st);
+        outside
+    }
+
+    /// [`AeroModel::quasi_static`].
+    #[inline]
+    pub fn quasi_static_in(&self, st: &EvalState, w: &mut BuildUpGafWork, loads: &mut Loads) {
+        if let (Some(g), Some(w)) = (&self.gaf, w.gaf.as_mut()) {
+            g.quasi_static(st, w, loads);
+        }
+    }
+
+    /// [`AeroModel::stiffness`].
+    pub fn stiffness_in(
+        &self,
+        st: &EvalState,
+        w: &BuildUpGafWork,
+        modes: &[usize],
+        jac: &mut [f64],
+    ) {
+        if let (Some(g), Some(w)) = (&self.gaf, w.gaf.as_ref()) {
+            g.subtract_stiffness(st, w, modes, jac);
+        }
+    }
+
+    /// [`AeroModel::elastic`].
+    #[inline]
+    pub fn elastic_in(&self, st: &EvalState, w: &mut BuildUpGafWork, io: AeroIo) {
+        if let (Some(g), Some(w)) = (&self.gaf, w.gaf.as_mut()) {
+            g.elastic(&self.stiffness, st, w, io);
+        }
+    }
+
+    /// [`AeroModel::added_mass`].
+    pub fn added_mass_in(
+        &self,
+        st: &EvalState,
+        w: &BuildUpGafWork,
+        modes: &[usize],
+        mass: &mut [f64],
+    ) {
+        if let (Some(g), Some(w)) = (&self.gaf, w.gaf.as_ref()) {
+            g.added_mass(st, w, modes, mass);
+        }
+    }
+
+    /// [`AeroModel::added_mass_loads`].
+    pub fn added_mass_loads_in(&self, st: &EvalState, w: &BuildUpGafWork, loads: &mut SourceLoads) {
+        if let (Some(g), Some(w)) = (&self.gaf, w.gaf.as_ref()) {
+            g.added_mass_loads(st, w, loads);
+        }
+    }
+
+    /// [`AeroModel::equilibrium`].
+    pub fn equilibrium_in(&self, w: &BuildUpGafWork, xa: &mut [f64]) {
+        if let (Some(g), Some(w)) = (&self.gaf, w.gaf.as_ref()) {
+            g.lag_equilibrium(w, xa);
+        }
+    }
+}
+
 impl AeroModel for BuildUpGaf {
     fn kind(&self) -> &'static str {
         "build-up + GAF"
@@ -82,61 +170,34 @@ impl AeroModel for BuildUpGaf {
     }
 
     fn scratch(&self) -> Box<dyn Scratch> {
-        Box::new(Work {
-            gaf: self
-                .gaf
-                .as_ref()
-                .map(|g| GafWork::new(g, self.stiffness.len())),
-        })
+        Box::new(self.work())
     }
 
-    #[inline]
     fn begin(&self, st: &EvalState, s: &mut dyn Scratch, rigid: &mut SourceLoads) -> bool {
-        let mut outside = false;
-        if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_mut()) {
-            let (wt, out) = g.weights(st.vars[var::MACH]);
-            w.w = wt;
-            outside = out;
-        }
-        *rigid = self.rigid.loads(st);
-        outside
+        self.begin_in(st, work(s), rigid)
     }
 
-    #[inline]
     fn quasi_static(&self, st: &EvalState, s: &mut dyn Scratch, loads: &mut Loads) {
-        if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_mut()) {
-            g.quasi_static(st, w, loads);
-        }
+        self.quasi_static_in(st, work(s), loads)
     }
 
     fn stiffness(&self, st: &EvalState, s: &mut dyn Scratch, modes: &[usize], jac: &mut [f64]) {
-        if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_ref()) {
-            g.subtract_stiffness(st, w, modes, jac);
-        }
+        self.stiffness_in(st, work(s), modes, jac)
     }
 
-    #[inline]
     fn elastic(&self, st: &EvalState, s: &mut dyn Scratch, io: AeroIo) {
-        if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_mut()) {
-            g.elastic(&self.stiffness, st, w, io);
-        }
+        self.elastic_in(st, work(s), io)
     }
 
     fn added_mass(&self, st: &EvalState, s: &mut dyn Scratch, modes: &[usize], mass: &mut [f64]) {
-        if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_ref()) {
-            g.added_mass(st, w, modes, mass);
-        }
+        self.added_mass_in(st, work(s), modes, mass)
     }
 
     fn added_mass_loads(&self, st: &EvalState, s: &mut dyn Scratch, loads: &mut SourceLoads) {
-        if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_ref()) {
-            g.added_mass_loads(st, w, loads);
-        }
+        self.added_mass_loads_in(st, work(s), loads)
     }
 
     fn equilibrium(&self, s: &mut dyn Scratch, xa: &mut [f64]) {
-        if let (Some(g), Some(w)) = (&self.gaf, work(s).gaf.as_ref()) {
-            g.lag_equilibrium(w, xa);
-        }
+        self.equilibrium_in(work(s), xa)
     }
 }

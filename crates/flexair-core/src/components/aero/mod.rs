@@ -16,12 +16,13 @@ pub mod buildup_gaf;
 pub mod gaf;
 pub mod rigid;
 
-pub use buildup_gaf::BuildUpGaf;
+pub use buildup_gaf::{BuildUpGaf, BuildUpGafWork};
 
 use crate::components::Scratch;
 use crate::dynamics::loads::{Loads, SourceLoads};
 use crate::dynamics::state::EvalState;
 use std::ops::Range;
+use std::sync::Arc;
 
 /// What an aerodynamic model reports about its structure (module docs).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -98,5 +99,133 @@ pub trait AeroModel: Send + Sync + std::fmt::Debug {
     /// Its states at equilibrium for the inputs of the last [`AeroModel::elastic`] call.
     fn equilibrium(&self, s: &mut dyn Scratch, xa: &mut [f64]) {
         let _ = (s, xa);
+    }
+}
+
+/// The aerodynamic model of a [`crate::model::Model`]: the built-in [`BuildUpGaf`], called
+/// directly (its calls inline into the evaluation), or any other [`AeroModel`] through the
+/// trait object. Either way the callers see one interface; nothing depends on which it is.
+#[derive(Debug, Clone)]
+pub enum Aerodynamics {
+    /// The rigid build-up plus GAF.
+    BuildUpGaf(Arc<BuildUpGaf>),
+    /// Another model.
+    Other(Arc<dyn AeroModel>),
+}
+
+/// Scratch space of an [`Aerodynamics`], made by [`Aerodynamics::scratch`].
+#[derive(Debug, Clone)]
+pub enum AeroScratch {
+    /// Of [`Aerodynamics::BuildUpGaf`].
+    BuildUpGaf(BuildUpGafWork),
+    /// Of [`Aerodynamics::Other`].
+    Other(Box<dyn Scratch>),
+}
+
+/// Dispatch `$call` to the model with its scratch space.
+macro_rules! dispatch {
+    ($self:ident, $s:ident, |$m:ident, $w:ident| $direct:expr, |$o:ident, $b:ident| $other:expr) => {
+        match ($self, $s) {
+            (Aerodynamics::BuildUpGaf($m), AeroScratch::BuildUpGaf($w)) => $direct,
+            (Aerodynamics::Other($o), AeroScratch::Other($b)) => $other,
+            _ => unreachable!("the scratch space of another aerodynamic model"),
+        }
+    };
+}
+
+impl Aerodynamics {
+    /// The model as a trait object.
+    pub fn model(&self) -> &dyn AeroModel {
+        match self {
+            Aerodynamics::BuildUpGaf(m) => m.as_ref(),
+            Aerodynamics::Other(m) => m.as_ref(),
+        }
+    }
+
+    /// Whether `self` and `other` are the same model (not a copy).
+    pub fn ptr_eq(&self, other: &Aerodynamics) -> bool {
+        match (self, other) {
+            (Aerodynamics::BuildUpGaf(a), Aerodynamics::BuildUpGaf(b)) => Arc::ptr_eq(a, b),
+            (Aerodynamics::Other(a), Aerodynamics::Other(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
+
+    /// Its structure ([`AeroModel::structure`]).
+    pub fn structure(&self) -> &AeroStructure {
+        self.model().structure()
+    }
+
+    /// Fresh scratch space.
+    pub fn scratch(&self) -> AeroScratch {
+        match self {
+            Aerodynamics::BuildUpGaf(m) => AeroScratch::BuildUpGaf(m.work()),
+            Aerodynamics::Other(m) => AeroScratch::Other(m.scratch()),
+        }
+    }
+
+    /// [`AeroModel::begin`].
+    #[inline]
+    pub fn begin(&self, st: &EvalState, s: &mut AeroScratch, rigid: &mut SourceLoads) -> bool {
+        dispatch!(self, s, |m, w| m.begin_in(st, w, rigid), |m, b| m.begin(
+            st,
+            b.as_mut(),
+            rigid
+        ))
+    }
+
+    /// [`AeroModel::quasi_static`].
+    #[inline]
+    pub fn quasi_static(&self, st: &EvalState, s: &mut AeroScratch, loads: &mut Loads) {
+        dispatch!(self, s, |m, w| m.quasi_static_in(st, w, loads), |m, b| m
+            .quasi_static(st, b.as_mut(), loads))
+    }
+
+    /// [`AeroModel::stiffness`].
+    pub fn stiffness(&self, st: &EvalState, s: &mut AeroScratch, modes: &[usize], jac: &mut [f64]) {
+        dispatch!(self, s, |m, w| m.stiffness_in(st, w, modes, jac), |m, b| m
+            .stiffness(st, b.as_mut(), modes, jac))
+    }
+
+    /// [`AeroModel::elastic`].
+    #[inline]
+    pub fn elastic(&self, st: &EvalState, s: &mut AeroScratch, io: AeroIo) {
+        dispatch!(self, s, |m, w| m.elastic_in(st, w, io), |m, b| m.elastic(
+            st,
+            b.as_mut(),
+            io
+        ))
+    }
+
+    /// [`AeroModel::added_mass`].
+    pub fn added_mass(
+        &self,
+        st: &EvalState,
+        s: &mut AeroScratch,
+        modes: &[usize],
+        mass: &mut [f64],
+    ) {
+        dispatch!(
+            self,
+            s,
+            |m, w| m.added_mass_in(st, w, modes, mass),
+            |m, b| m.added_mass(st, b.as_mut(), modes, mass)
+        )
+    }
+
+    /// [`AeroModel::added_mass_loads`].
+    pub fn added_mass_loads(&self, st: &EvalState, s: &mut AeroScratch, loads: &mut SourceLoads) {
+        dispatch!(
+            self,
+            s,
+            |m, w| m.added_mass_loads_in(st, w, loads),
+            |m, b| m.added_mass_loads(st, b.as_mut(), loads)
+        )
+    }
+
+    /// [`AeroModel::equilibrium`].
+    pub fn equilibrium(&self, s: &mut AeroScratch, xa: &mut [f64]) {
+        dispatch!(self, s, |m, w| m.equilibrium_in(w, xa), |m, b| m
+            .equilibrium(b.as_mut(), xa))
     }
 }

@@ -148,7 +148,7 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
         actuators,
         propulsion,
         sensors,
-        aero: Arc::new(aero),
+        aero: Aerodynamics::BuildUpGaf(Arc::new(aero)),
         control_laws,
         components,
         initial,

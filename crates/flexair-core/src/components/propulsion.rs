@@ -36,11 +36,22 @@ pub struct Engine {
 }
 
 impl Engine {
+    /// Thrust ratio at the flight condition `vars` (1 without a table).
+    #[inline]
+    pub fn ratio(&self, vars: &[f64]) -> f64 {
+        self.table.as_ref().map(|t| t.eval(vars)).unwrap_or(1.0)
+    }
+
     /// Commanded thrust for the throttle input value `throttle` at the flight condition
     /// `vars` (module docs).
     #[inline]
     pub fn commanded(&self, throttle: f64, vars: &[f64]) -> f64 {
-        let ratio = self.table.as_ref().map(|t| t.eval(vars)).unwrap_or(1.0);
+        self.commanded_at(throttle, self.ratio(vars))
+    }
+
+    /// Commanded thrust for `throttle` with the thrust ratio `ratio`.
+    #[inline]
+    pub fn commanded_at(&self, throttle: f64, ratio: f64) -> f64 {
         throttle.clamp(0.0, 1.0) * self.max_thrust * ratio
     }
 }
@@ -50,16 +61,38 @@ impl Engine {
 pub struct Propulsion {
     /// Engines in file order.
     pub engines: Vec<Engine>,
+    /// For every engine, an earlier engine with the same thrust table (its ratio is reused:
+    /// one table lookup per distinct table and evaluation).
+    same_table: Vec<Option<usize>>,
 }
 
 impl Propulsion {
-    /// Thrust of every engine from its state (spool lag) or from the held throttle `u`.
+    /// The engines `engines`.
+    pub fn new(engines: Vec<Engine>) -> Self {
+        let same_table = (0..engines.len())
+            .map(|i| {
+                let t = engines[i].table.as_ref()?;
+                (0..i).find(|&j| engines[j].table.as_ref() == Some(t))
+            })
+            .collect();
+        Self {
+            engines,
+            same_table,
+        }
+    }
+
+    /// The thrust ratio of every engine at the flight condition into `st.thrust_ratio`, then
+    /// the thrust from the state (spool lag) or from the held throttle `u`.
     #[inline]
     pub fn thrust(&self, x: &[f64], u: &[f64], st: &mut EvalState) {
         for (ie, e) in self.engines.iter().enumerate() {
+            st.thrust_ratio[ie] = match self.same_table[ie] {
+                Some(j) => st.thrust_ratio[j],
+                None => e.ratio(&st.vars),
+            };
             st.thrust[ie] = match e.spool {
                 Some((_, ix)) => x[ix],
-                None => e.commanded(u[e.throttle], &st.vars),
+                None => e.commanded_at(u[e.throttle], st.thrust_ratio[ie]),
             };
         }
     }
@@ -67,9 +100,9 @@ impl Propulsion {
     /// Spool-lag derivatives with the effective throttles `st.u_eff`.
     #[inline]
     pub fn dynamics(&self, x: &[f64], st: &EvalState, dx: &mut [f64]) {
-        for e in &self.engines {
+        for (ie, e) in self.engines.iter().enumerate() {
             if let Some((tau, ix)) = e.spool {
-                let tc = e.commanded(st.u_eff[e.throttle], &st.vars);
+                let tc = e.commanded_at(st.u_eff[e.throttle], st.thrust_ratio[ie]);
                 dx[ix] = (tc - x[ix]) / tau;
             }
         }

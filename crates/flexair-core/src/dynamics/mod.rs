@@ -103,6 +103,7 @@ impl Evaluator {
             defl_dot: vec![0.0; ns],
             defl_ddot: vec![0.0; ns],
             thrust: vec![0.0; model.propulsion.engines.len()],
+            thrust_ratio: vec![0.0; model.propulsion.engines.len()],
             u_eff: vec![0.0; model.n_inputs()],
             points: PointKinematics::new(model.structure.points.len(), &needs, &output_points),
             ..Default::default()

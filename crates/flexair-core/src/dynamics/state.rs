@@ -67,6 +67,8 @@ pub struct EvalState {
     pub defl_ddot: Vec<f64>,
     /// Engine thrusts (N).
     pub thrust: Vec<f64>,
+    /// Engine thrust ratios at the flight condition.
+    pub thrust_ratio: Vec<f64>,
     /// Effective inputs: the held inputs plus the control-law commands.
     pub u_eff: Vec<f64>,
     /// Kinematics of the points in use.

@@ -197,5 +197,5 @@ pub(super) fn engines(
         });
     }
     lay.blocks.engines = b0..lay.states.len();
-    Propulsion { engines }
+    Propulsion::new(engines)
 }

@@ -21,13 +21,14 @@ def test_log_has_topics_schemas_counts_metadata_and_attachment(flexair_bin, root
         reader = make_reader(f)
         s = reader.get_summary()
         topics = {c.topic: c for c in s.channels.values()}
-        assert set(topics) == {"/state", "/outputs", "/inputs", "/loads"}
+        assert set(topics) == {"/state", "/outputs", "/inputs", "/loads", "/events"}
         for c in topics.values():
             assert c.message_encoding == "json"
             assert s.schemas[c.schema_id].encoding == "jsonschema"
         counts = {topics_by_id: n for topics_by_id, n in s.statistics.channel_message_counts.items()}
         # 1 s at 0.01 s: samples at t = 0, 0.01, ..., 1.0.
-        assert all(n == 101 for n in counts.values()), counts
+        # No events in a completed run.
+        assert len(counts) == 4 and all(n == 101 for n in counts.values()), counts
 
         msgs = {}
         for schema, channel, message in reader.iter_messages():
@@ -48,8 +49,10 @@ def test_log_has_topics_schemas_counts_metadata_and_attachment(flexair_bin, root
             assert last[k] == v, k
 
         meta = list(reader.iter_metadata())
-        assert [m.name for m in meta] == ["flexair"]
-        md = meta[0].metadata
+        assert [m.name for m in meta] == ["flexair.start", "flexair"]
+        start, md = meta[0].metadata, meta[1].metadata
+        assert start["solver"] == "rk4" and "stats" not in start and "outcome" not in start
+        assert md["outcome"] == "completed" and "error" not in md
         assert md["solver"] == "rk4" and float(md["dt_s"]) == 0.01
         assert "simulate" in md["command_line"] and md["version"]
         assert json.loads(md["stats"])["steps"] == 100

@@ -201,11 +201,14 @@ def test_python_log_is_the_cli_log(flexair_bin, case, aircraft, op, tmp_path):
 
     ma, atta, cha, msga = meta(cli_log)
     mb, attb, chb, msgb = meta(py_log)
-    assert [m.name for m in mb] == ["flexair"]
-    assert set(ma[0].metadata) == set(mb[0].metadata)
-    for k in ("solver", "dt_s", "duration_s", "log_every", "rtol", "atol", "version", "aircraft", "stats"):
-        assert ma[0].metadata[k] == mb[0].metadata[k], k
-    assert mb[0].metadata["command_line"].startswith("python: flexair.")
+    assert [m.name for m in ma] == [m.name for m in mb] == ["flexair.start", "flexair"]
+    for i in range(2):
+        assert set(ma[i].metadata) == set(mb[i].metadata)
+        for k in ("solver", "dt_s", "duration_s", "log_every", "rtol", "atol", "version", "aircraft"):
+            assert ma[i].metadata[k] == mb[i].metadata[k], k
+        assert mb[i].metadata["command_line"].startswith("python: flexair.")
+    for k in ("stats", "outcome", "end_time_s"):
+        assert ma[1].metadata[k] == mb[1].metadata[k], k
     assert atta == attb and atta[0][2] == case["path"].read_bytes()
     assert cha == chb
     assert msga == msgb

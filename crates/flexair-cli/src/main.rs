@@ -20,6 +20,7 @@ mod check;
 mod fitaero;
 mod flutter;
 mod linearize;
+mod logcmd;
 mod simulate;
 mod trim;
 mod trimflags;
@@ -55,6 +56,8 @@ enum Command {
     FitAero(fitaero::FitAeroArgs),
     /// Flutter and aeroservoelastic stability: eigenvalue sweeps over airspeed or gain.
     Flutter(flutter::FlutterArgs),
+    /// MCAP log tools: `recover` a truncated or damaged log.
+    Log(logcmd::LogArgs),
 }
 
 fn main() -> ExitCode {
@@ -78,6 +81,7 @@ fn main() -> ExitCode {
         Command::Linearize(args) => linearize::run(args),
         Command::FitAero(args) => fitaero::run(args),
         Command::Flutter(args) => flutter::run(args),
+        Command::Log(args) => logcmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

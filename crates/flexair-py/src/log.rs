@@ -1,14 +1,18 @@
-//! `flexair.read_log`: an MCAP log written by flexair back into arrays.
+//! `flexair.read_log`: an MCAP log written by flexair back into arrays (and its events into
+//! dicts); `tolerant=True` reads the complete part of a truncated log through the core's
+//! recovery (`flexair_core::log::recover_bytes`, in memory).
 //!
 //! Messages are flat JSON objects `{"t": ..., "<signal>": number | null, ...}`; numbers are
 //! parsed with Rust's correctly rounded `f64` parser, so the arrays are bit-identical to what
 //! was simulated (the writer prints the shortest round-trip representation).
 
+use crate::convert::json_to_py;
 use crate::errors::{IntoPyResult, flexair_error};
 use flexair_core::Error;
+use flexair_core::log::EVENTS_TOPIC;
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
 
 /// Columns of one topic, in message key order.
@@ -91,7 +95,14 @@ fn parse_flat(data: &[u8], out: &mut Vec<(String, f64)>) -> Result<(), String> {
     }
 }
 
-fn read(path: &PathBuf) -> Result<Result<Vec<Topic>, String>, Error> {
+/// What a log holds: the signal topics' columns and the events.
+#[derive(Debug, Default)]
+struct Log {
+    topics: Vec<Topic>,
+    events: Vec<serde_json::Value>,
+}
+
+fn read(path: &PathBuf, tolerant: bool) -> Result<Result<Log, String>, Error> {
     let p = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: p.clone(),
@@ -101,14 +112,42 @@ fn read(path: &PathBuf) -> Result<Result<Vec<Topic>, String>, Error> {
         path: p.clone(),
         message: m,
     };
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| log_err(e.to_string()))?;
-    let mut topics: Vec<Topic> = Vec::new();
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(log_err(if bytes.is_empty() {
+            "empty file: not an MCAP file".into()
+        } else {
+            "not an MCAP file (it does not start with the MCAP magic bytes)".into()
+        }));
+    }
+    let recovered;
+    let data: &[u8] = if tolerant {
+        recovered = flexair_core::log::recover_bytes(&bytes, &p)?.0;
+        &recovered
+    } else {
+        &bytes
+    };
+    let damaged = |e: mcap::McapError| {
+        log_err(format!(
+            "{e}: the file is truncated or damaged; read_log(path, tolerant=True) reads its \
+             complete part and `flexair log recover` repairs it"
+        ))
+    };
+    let stream = mcap::MessageStream::new(data).map_err(damaged)?;
+    let mut log = Log::default();
     let mut row = Vec::new();
     for msg in stream {
-        let msg = msg.map_err(|e| log_err(e.to_string()))?;
+        let msg = msg.map_err(damaged)?;
+        if msg.channel.topic == EVENTS_TOPIC {
+            match serde_json::from_slice(&msg.data) {
+                Ok(v) => log.events.push(v),
+                Err(e) => return Ok(Err(format!("{p}: topic {EVENTS_TOPIC}: {e}"))),
+            }
+            continue;
+        }
         if let Err(e) = parse_flat(&msg.data, &mut row) {
             return Ok(Err(format!("{p}: topic {}: {e}", msg.channel.topic)));
         }
+        let topics = &mut log.topics;
         let ti = match topics.iter().position(|t| t.name == msg.channel.topic) {
             Some(i) => i,
             None => {
@@ -133,27 +172,45 @@ fn read(path: &PathBuf) -> Result<Result<Vec<Topic>, String>, Error> {
             c.push(*v);
         }
     }
-    Ok(Ok(topics))
+    Ok(Ok(log))
 }
 
 /// Read an MCAP log written by flexair (`simulate(log=...)` or `flexair simulate --log`):
 /// `{topic: {"t": array, "<signal>": array, ...}}` for the topics `/state`, `/outputs`,
-/// `/inputs` and `/loads`; `null` values (non-finite at write time) become NaN.
+/// `/inputs` and `/loads`; `null` values (non-finite at write time) become NaN. When the log
+/// has events (an error, an interruption), `"/events"` holds them as a list of dicts
+/// `{"t", "kind", "message", ...}`.
 ///
-/// Raises `FileError` when the file cannot be read or is not a valid MCAP file.
+/// `tolerant=True` reads the complete part of a truncated or damaged log (every complete
+/// chunk, as `flexair log recover` would keep it) instead of raising.
+///
+/// Raises `FileError` when the file cannot be read, is not an MCAP file, or (unless
+/// `tolerant`) is truncated or damaged; with `tolerant`, when nothing is complete.
 #[pyfunction]
-pub fn read_log<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
-    let topics = py
-        .detach(|| read(&path))
+#[pyo3(signature = (path, tolerant = false))]
+pub fn read_log<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    tolerant: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let log = py
+        .detach(|| read(&path, tolerant))
         .py(py)?
         .map_err(|m| flexair_error(py, m))?;
     let out = PyDict::new(py);
-    for t in topics {
+    for t in log.topics {
         let d = PyDict::new(py);
         for (k, c) in t.keys.into_iter().zip(t.columns) {
             d.set_item(k, PyArray1::from_vec(py, c))?;
         }
         out.set_item(t.name, d)?;
+    }
+    if !log.events.is_empty() {
+        let events = PyList::empty(py);
+        for e in &log.events {
+            events.append(json_to_py(py, e)?)?;
+        }
+        out.set_item(EVENTS_TOPIC, events)?;
     }
     Ok(out)
 }

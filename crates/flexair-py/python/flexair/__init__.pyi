@@ -343,7 +343,9 @@ class Aircraft:
     ) -> Simulator:
         """A step-by-step simulator."""
 
-def read_log(path: PathLike) -> dict[str, dict[str, FloatArray]]:
-    """{topic: {"t": array, "<signal>": array}} of a flexair MCAP log."""
+def read_log(path: PathLike, tolerant: bool = False) -> dict[str, Any]:
+    """{topic: {"t": array, "<signal>": array}} of a flexair MCAP log, plus "/events" (a list of
+    dicts {"t", "kind", "message", ...}) when the log has events. `tolerant=True` reads the
+    complete chunks of a truncated log instead of raising FileError."""
 
 __all__: list[str]

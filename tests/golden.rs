@@ -78,10 +78,10 @@ fn perturbed(x0: &[f64], seed: u64) -> Vec<f64> {
         .collect()
 }
 
-fn trim_and_linearize(
-    a: &LoadedAircraft,
-    req: &TrimRequest,
-) -> (Value, Option<(Vec<f64>, Vec<f64>)>) {
+/// The trimmed (x, u), when the trim converged.
+type TrimmedPoint = Option<(Vec<f64>, Vec<f64>)>;
+
+fn trim_and_linearize(a: &LoadedAircraft, req: &TrimRequest) -> (Value, TrimmedPoint) {
     let mut e = Evaluator::new(a.model.clone());
     match trim(&mut e, req, &TrimSettings::default(), None) {
         Ok(op) => {

@@ -20,6 +20,7 @@ mod check;
 mod fitaero;
 mod flutter;
 mod linearize;
+mod logcmd;
 mod params;
 mod setflags;
 mod simulate;
@@ -61,6 +62,8 @@ enum Command {
     FitAero(fitaero::FitAeroArgs),
     /// Flutter and aeroservoelastic stability: eigenvalue sweeps over airspeed or gain.
     Flutter(flutter::FlutterArgs),
+    /// MCAP log tools: `recover` a truncated or damaged log.
+    Log(logcmd::LogArgs),
 }
 
 fn main() -> ExitCode {
@@ -85,6 +88,7 @@ fn main() -> ExitCode {
         Command::Linearize(args) => linearize::run(args),
         Command::FitAero(args) => fitaero::run(args),
         Command::Flutter(args) => flutter::run(args),
+        Command::Log(args) => logcmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

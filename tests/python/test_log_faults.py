@@ -2,8 +2,10 @@
 logs are recovered (`flexair log recover`, `read_log(tolerant=True)`) and read back by the
 independent `mcap` reader, and non-MCAP input is refused clearly."""
 import json
+import signal
 import struct
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -65,8 +67,9 @@ def test_a_failed_cli_run_leaves_a_readable_log(flexair_bin, root, tmp_path):
     s, counts, metadata, events = summary_of(log)
     n = counts["/state"]
     assert 3 <= n < 60 and all(counts[t] == n for t in SIGNAL_TOPICS), counts
-    assert len(events) == 1 and events[0]["kind"] in ("error", "interrupted"), events
-    assert metadata["flexair"]["outcome"] == events[0]["kind"]
+    assert len(events) == 1 and events[0]["kind"] == "error", events
+    assert events[0]["code"] == "non_finite_state" and events[0]["solver"] == "rk4", events
+    assert metadata["flexair"]["outcome"] == "error"
     assert metadata["flexair.start"]["solver"] == "rk4"
     d = flexair.read_log(log)
     assert len(d["/state"]["t"]) == n and d["/events"][0]["message"] == events[0]["message"]
@@ -78,8 +81,9 @@ def test_a_failed_python_run_leaves_a_readable_log(small, tmp_path):
         small.simulate(duration=60.0, dt=1.0, solver="rk4", log=log)
     s, counts, metadata, events = summary_of(log)
     assert counts["/state"] == counts["/loads"] >= 3
-    assert len(events) == 1 and events[0]["kind"] in ("error", "interrupted"), events
-    assert events[0]["t"] <= e.value.time
+    assert len(events) == 1 and events[0]["kind"] == "error", events
+    assert events[0]["code"] == "non_finite_state" and events[0]["t"] == e.value.time, events
+    assert metadata["flexair"]["outcome"] == "error"
     d = flexair.read_log(log)
     assert d["/state"]["t"][-1] <= e.value.time
 
@@ -100,6 +104,29 @@ def test_an_interrupted_python_run_leaves_a_readable_log(small, tmp_path):
     assert counts["/state"] >= 1
     assert [e["kind"] for e in events] == ["interrupted"]
     assert metadata["flexair"]["outcome"] == "interrupted"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signalled_cli_run_stops_and_finishes_its_log(flexair_bin, root, tmp_path, sig):
+    """Ctrl-C or SIGTERM: the run stops at the next step, exit status 130, and the log is
+    finished (summary, footer) with an `interrupted` event at the time reached."""
+    log = tmp_path / "signalled.mcap"
+    p = subprocess.Popen([flexair_bin, "simulate", str(root / "tests/fixtures/small.toml"),
+                          "--duration", "36000", "--log-every", "100", "--log", str(log), "--quiet"],
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while (not log.exists() or log.stat().st_size < 100_000) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130 and "interrupted at t = " in err, (p.returncode, err)
+    s, counts, metadata, events = summary_of(log)
+    assert [e["kind"] for e in events] == ["interrupted"], events
+    assert metadata["flexair"]["outcome"] == "interrupted"
+    n = counts["/state"]
+    assert n >= 2 and all(counts[t] == n for t in SIGNAL_TOPICS), counts
+    d = flexair.read_log(log)
+    assert d["/state"]["t"][-1] <= events[0]["t"] < 36000
 
 
 @pytest.fixture(scope="module")

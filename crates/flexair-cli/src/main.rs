@@ -23,6 +23,7 @@ mod linearize;
 mod logcmd;
 mod params;
 mod setflags;
+mod signals;
 mod simulate;
 mod trim;
 mod trimflags;
@@ -96,6 +97,8 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             match e {
                 Error::Config(_) => ExitCode::from(2),
+                // 128 + SIGINT, as a shell reports a process ended by Ctrl-C.
+                Error::Interrupted { .. } => ExitCode::from(130),
                 _ => ExitCode::from(1),
             }
         }

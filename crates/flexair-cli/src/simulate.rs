@@ -153,11 +153,12 @@ pub fn run(a: SimulateArgs) -> Result<(), Error> {
             }
             Ok(())
         },
-        None,
-    )?;
+        Some(crate::signals::stop_flag()),
+    );
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let outcome = outcome?;
     let summary = outcome.summary;
     let y = &outcome.outputs;
     if a.json {

@@ -17,7 +17,7 @@ use crate::LoadedAircraft;
 use crate::dynamics::Evaluator;
 use crate::error::Error;
 use crate::integrate::SolverSettings;
-use crate::log::{LogInfo, McapLogger, ThreadedLogger};
+use crate::log::{LogEvent, LogInfo, McapLogger, ThreadedLogger};
 use crate::model::Model;
 use crate::sim::scenario::ScenarioSpec;
 use crate::sim::{InputSignalSpec, InputSource, RunSummary, Sample, Schedule, Simulator};
@@ -367,6 +367,19 @@ pub fn record_parameters(a: &LoadedAircraft, md: &mut std::collections::BTreeMap
     }
 }
 
+/// An error a run can end with: the core's [`Error`], or a caller's own that wraps it (a Python
+/// exception raised by an input callable, say). Its [`LogEvent`] is the last event of the log.
+pub trait RunError: From<Error> {
+    /// The `error` (or `interrupted`) event that ends the log.
+    fn log_event(&self) -> LogEvent;
+}
+
+impl RunError for Error {
+    fn log_event(&self) -> LogEvent {
+        LogEvent::from_error(self)
+    }
+}
+
 impl Prepared {
     /// Number of steps the run takes.
     pub fn n_steps(&self) -> u64 {
@@ -377,7 +390,7 @@ impl Prepared {
     /// over each step), every sample to `observe` and to the log; `stop` (set from a signal
     /// handler, say) ends the run at the next step with [`Error::Interrupted`]. The log is
     /// finished whatever happens.
-    pub fn execute<E: From<Error>>(
+    pub fn execute<E: RunError>(
         mut self,
         inputs: Option<&mut InputSource<'_, E>>,
         observe: &mut dyn FnMut(&Sample) -> Result<(), E>,
@@ -419,17 +432,18 @@ impl Prepared {
             &mut guarded,
             &mut log_and_observe,
         );
-        if let Some(l) = logger {
-            let mut l = l.join()?;
-            if let Ok(summary) = &result {
-                l.set_metadata(
-                    "stats",
-                    serde_json::to_string(&summary.stats).unwrap_or_default(),
-                );
-                l.set_metadata("wall_time_s", summary.wall_time_s.to_string());
+        if let Some(mut l) = logger {
+            match &result {
+                Ok(summary) => {
+                    l.set_run_summary(summary)?;
+                    l.finish()?;
+                }
+                // Finished after an error too, with the error as its last event: the steps up
+                // to the failure stay readable. The run's error is the one reported.
+                Err(e) => {
+                    let _ = l.finish_with(Some(e.log_event()));
+                }
             }
-            // Finished after an error too: the steps up to the failure stay readable.
-            l.finish()?;
         }
         let summary = result?;
         Ok(Outcome {

@@ -34,6 +34,22 @@ impl From<Error> for Failure {
     }
 }
 
+impl flexair_core::run::RunError for Failure {
+    fn log_event(&self) -> flexair_core::log::LogEvent {
+        use flexair_core::log::LogEvent;
+        match self {
+            Failure::Core(e) => LogEvent::from_error(e),
+            Failure::Py(e) => Python::attach(|py| {
+                if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                    LogEvent::interrupted("KeyboardInterrupt").with("code", "interrupted")
+                } else {
+                    LogEvent::error(format!("Python exception: {e}")).with("code", "python")
+                }
+            }),
+        }
+    }
+}
+
 impl Failure {
     fn into_py(self, py: Python<'_>) -> PyErr {
         match self {

@@ -14,7 +14,7 @@ use super::{FlutterOptions, FlutterResult, SweepParameter, open_loop};
 use crate::LoadedAircraft;
 use crate::atmosphere::Atmosphere;
 use crate::error::Error;
-use crate::log::{LogInfo, McapLogger};
+use crate::log::{LogEvent, LogInfo, McapLogger};
 use crate::run::LogTarget;
 use crate::spec::load::Format;
 use std::path::PathBuf;
@@ -277,11 +277,17 @@ fn verify_runs(
             &mut |s| logger.as_mut().map_or(Ok(()), |l| l.log(s)),
         );
         if let Some(mut l) = logger {
-            if let Ok(r) = &r {
-                l.set_metadata("verify", serde_json::to_string(r).unwrap_or_default());
+            match &r {
+                Ok(r) => {
+                    l.set_metadata("verify", serde_json::to_string(r).unwrap_or_default());
+                    l.finish()?;
+                }
+                // Finished after an error too, with the error as its last event: the steps up
+                // to the failure stay readable. The run's error is the one reported.
+                Err(e) => {
+                    let _ = l.finish_with(Some(LogEvent::from_error(e)));
+                }
             }
-            // Finished after an error too: the steps up to the failure stay readable.
-            l.finish()?;
         }
         runs.push(r?);
     }

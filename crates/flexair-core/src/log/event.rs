@@ -118,9 +118,16 @@ impl LogEvent {
     /// variant (`non_finite_state`, `newton_failed`, ...), and the variant's fields follow
     /// (`solver`, `hint`, `residual`, `step`, `max_steps`, `path`, ...). Errors that carry a
     /// simulation time set `t`; the others leave it to the logger (time of the last sample).
+    /// [`Error::Interrupted`] gives an `interrupted` event at the time reached.
     pub fn from_error(err: &Error) -> Self {
         let e = Self::error(err.to_string());
         match err {
+            Error::Interrupted { time } => Self::interrupted(err.to_string())
+                .at(*time)
+                .with("code", "interrupted"),
+            Error::UnknownParameter { path, .. } => e
+                .with("code", "unknown_parameter")
+                .with("path", path.as_str()),
             Error::Config(c) => e
                 .with("code", "config")
                 .with("file", c.file.as_str())

@@ -56,23 +56,148 @@ impl Coefficient {
 }
 
 /// Six coefficients: three forces (in the caller's chosen axes) and three body moments
-/// (roll, pitch, yaw).
+/// (roll, pitch, yaw), built from [`Coefficient`]s by [`BuildUp::new`].
+///
+/// The terms of all six are stored flat, in one block: each term holds its constant or the
+/// index of its table, and the range of its factors in one shared list, so that an evaluation
+/// walks three contiguous arrays (terms, factors, table headers) instead of one allocation per
+/// term and per factor list. The sums run in the order of the terms, as [`Coefficient::eval`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct BuildUp {
-    /// Force coefficients (CL, CD, CY in wind axes or CX, CY, CZ in body axes, as the caller
-    /// defines) in that order.
-    pub forces: [Coefficient; 3],
-    /// Cl, Cm, Cn.
-    pub moments: [Coefficient; 3],
+    /// The terms of force0, force1, force2, Cl, Cm, Cn, one after the other.
+    terms: Vec<FlatTerm>,
+    /// End of each coefficient's terms in `terms`.
+    ends: [usize; 6],
+    /// The factors of all terms.
+    factors: Vec<usize>,
+    /// The tables of all terms.
+    tables: Vec<Table>,
+}
+
+/// A term of [`BuildUp`]: its value and the range of its factors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FlatTerm {
+    value: FlatValue,
+    factors: (usize, usize),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum FlatValue {
+    Constant(f64),
+    Table(usize),
 }
 
 impl BuildUp {
+    /// The build-up of three force coefficients (CL, CD, CY in wind axes or CX, CY, CZ in body
+    /// axes, as the caller defines) and the moment coefficients Cl, Cm, Cn.
+    pub fn new(forces: [Coefficient; 3], moments: [Coefficient; 3]) -> Self {
+        let mut b = Self::default();
+        for (c, coef) in forces.into_iter().chain(moments).enumerate() {
+            for t in coef.terms {
+                let start = b.factors.len();
+                b.factors.extend_from_slice(&t.factors);
+                let value = match t.value {
+                    TermValue::Constant(v) => FlatValue::Constant(v),
+                    TermValue::Table(table) => {
+                        b.tables.push(table);
+                        FlatValue::Table(b.tables.len() - 1)
+                    }
+                };
+                b.terms.push(FlatTerm {
+                    value,
+                    factors: (start, b.factors.len()),
+                });
+            }
+            b.ends[c] = b.terms.len();
+        }
+        b
+    }
+
+    /// Number of terms of all six coefficients.
+    pub fn n_terms(&self) -> usize {
+        self.terms.len()
+    }
+
+    #[inline]
+    fn term(&self, t: &FlatTerm, vars: &[f64]) -> f64 {
+        let mut v = match t.value {
+            FlatValue::Constant(c) => c,
+            FlatValue::Table(i) => self.tables[i].eval(vars),
+        };
+        for &f in &self.factors[t.factors.0..t.factors.1] {
+            v *= vars[f];
+        }
+        v
+    }
+
     /// Evaluate all six coefficients into `out` = [force0, force1, force2, Cl, Cm, Cn].
     #[inline]
     pub fn eval(&self, vars: &[f64], out: &mut [f64; 6]) {
-        for i in 0..3 {
-            out[i] = self.forces[i].eval(vars);
-            out[3 + i] = self.moments[i].eval(vars);
+        let mut start = 0;
+        for (o, &end) in out.iter_mut().zip(&self.ends) {
+            *o = self.terms[start..end]
+                .iter()
+                .map(|t| self.term(t, vars))
+                .sum();
+            start = end;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::table::Extrapolation;
+
+    /// The flat form sums the same terms in the same order as the coefficients it was built
+    /// from: bit-identical to [`Coefficient::eval`] (an independent evaluation of each term).
+    #[test]
+    fn the_flat_form_equals_the_coefficients_bit_for_bit() {
+        let table = |vars: &[usize], n: usize| {
+            let bps: Vec<Vec<f64>> = vars
+                .iter()
+                .map(|_| (0..n).map(|i| -0.2 + 0.15 * i as f64).collect())
+                .collect();
+            let m = bps.iter().map(Vec::len).product::<usize>();
+            let values = (0..m).map(|i| (i as f64 * 0.37).sin()).collect();
+            Table::new(vars, bps, values, Extrapolation::Linear).unwrap()
+        };
+        let term = |value, factors: &[usize]| Term {
+            value,
+            factors: factors.to_vec(),
+        };
+        let coefs = [
+            vec![
+                term(TermValue::Constant(0.1), &[]),
+                term(TermValue::Table(table(&[0], 5)), &[]),
+                term(TermValue::Constant(4.2), &[2, 3]),
+            ],
+            vec![term(TermValue::Table(table(&[0, 1], 4)), &[1])],
+            vec![],
+            vec![term(TermValue::Table(table(&[0, 1, 2], 3)), &[3, 3])],
+            vec![
+                term(TermValue::Constant(-0.5), &[0]),
+                term(TermValue::Constant(1e-3), &[1, 2, 3]),
+            ],
+            vec![term(TermValue::Table(table(&[2], 2)), &[0])],
+        ]
+        .map(|terms| Coefficient { terms });
+        let [f0, f1, f2, m0, m1, m2] = coefs.clone();
+        let b = BuildUp::new([f0, f1, f2], [m0, m1, m2]);
+        assert_eq!(b.n_terms(), 8);
+        for k in 0..50 {
+            let x = k as f64 * 0.61;
+            let vars = [
+                0.3 * x.sin(),
+                0.25 * (1.3 * x).cos(),
+                -0.1 + 0.02 * x,
+                x.cos(),
+            ];
+            let mut out = [0.0; 6];
+            b.eval(&vars, &mut out);
+            for (c, o) in coefs.iter().zip(out) {
+                assert_eq!(c.eval(&vars).to_bits(), o.to_bits(), "at {vars:?}");
+            }
         }
     }
 }

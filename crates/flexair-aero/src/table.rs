@@ -20,13 +20,21 @@ pub enum Extrapolation {
 }
 
 /// A validated table over up to three variables (indices into the caller's variable slice).
+///
+/// The breakpoints of every axis and the values are kept in one allocation (`data`), so that a
+/// lookup touches one block of memory rather than one per axis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
     dims: usize,
     vars: [usize; 3],
-    breakpoints: [Vec<f64>; 3],
+    /// Breakpoints of axis 0, 1, 2 (of the axes there are), then the values.
+    data: Vec<f64>,
+    /// Start and length of each axis's breakpoints in `data` (length 0 past `dims`).
+    bp_start: [usize; 3],
+    bp_len: [usize; 3],
+    /// Start of the values in `data`.
+    values_start: usize,
     strides: [usize; 3],
-    values: Vec<f64>,
     extrapolation: Extrapolation,
 }
 
@@ -76,26 +84,45 @@ impl Table {
         if let Some(index) = values.iter().position(|v| !v.is_finite()) {
             return Err(AeroError::NonFiniteValue { index });
         }
-        let mut bps: [Vec<f64>; 3] = [vec![0.0], vec![0.0], vec![0.0]];
-        let mut vs = [0usize; 3];
-        for (d, bp) in breakpoints.into_iter().enumerate() {
-            bps[d] = bp;
+        let mut data =
+            Vec::with_capacity(breakpoints.iter().map(Vec::len).sum::<usize>() + expected);
+        let (mut bp_start, mut bp_len, mut vs) = ([0usize; 3], [0usize; 3], [0usize; 3]);
+        for (d, bp) in breakpoints.iter().enumerate() {
+            bp_start[d] = data.len();
+            bp_len[d] = bp.len();
+            data.extend_from_slice(bp);
             vs[d] = vars[d];
         }
+        let values_start = data.len();
+        data.extend_from_slice(&values);
         let mut strides = [0usize; 3];
         let mut s = 1;
         for d in (0..dims).rev() {
             strides[d] = s;
-            s *= bps[d].len();
+            s *= bp_len[d];
         }
         Ok(Self {
             dims,
             vars: vs,
-            breakpoints: bps,
+            data,
+            bp_start,
+            bp_len,
+            values_start,
             strides,
-            values,
             extrapolation,
         })
+    }
+
+    /// The breakpoints of axis `d`.
+    #[inline]
+    pub fn breakpoints(&self, d: usize) -> &[f64] {
+        &self.data[self.bp_start[d]..self.bp_start[d] + self.bp_len[d]]
+    }
+
+    /// The values, row-major (the last axis varies fastest).
+    #[inline]
+    pub fn values(&self) -> &[f64] {
+        &self.data[self.values_start..]
     }
 
     /// Number of axes.
@@ -111,7 +138,7 @@ impl Table {
     /// Interval index and weight along axis `d` for query `v`.
     #[inline]
     fn locate(&self, d: usize, v: f64) -> (usize, f64) {
-        let bp = &self.breakpoints[d];
+        let bp = self.breakpoints(d);
         let n = bp.len();
         if n == 1 {
             return (0, 0.0);
@@ -133,8 +160,8 @@ impl Table {
         match self.dims {
             1 => {
                 let (i, t) = self.locate(0, vars[self.vars[0]]);
-                let v = &self.values;
-                return if self.breakpoints[0].len() == 1 {
+                let v = self.values();
+                return if self.bp_len[0] == 1 {
                     v[0]
                 } else {
                     (1.0 - t) * v[i] + t * v[i + 1]
@@ -143,11 +170,11 @@ impl Table {
             2 => {
                 let (i, s) = self.locate(0, vars[self.vars[0]]);
                 let (j, t) = self.locate(1, vars[self.vars[1]]);
-                let single0 = self.breakpoints[0].len() == 1;
-                let single1 = self.breakpoints[1].len() == 1;
+                let single0 = self.bp_len[0] == 1;
+                let single1 = self.bp_len[1] == 1;
                 let (st0, st1) = (self.strides[0], self.strides[1]);
                 let base = i * st0 + j * st1;
-                let v = &self.values;
+                let v = self.values();
                 let lo0 = if single0 { 1.0 } else { 1.0 - s };
                 let lo1 = if single1 { 1.0 } else { 1.0 - t };
                 let mut acc = (lo0 * lo1) * v[base];
@@ -176,9 +203,10 @@ impl Table {
             let (i, t) = self.locate(d, vars[self.vars[d]]);
             idx[d] = i;
             w[d] = t;
-            single[d] = self.breakpoints[d].len() == 1;
+            single[d] = self.bp_len[d] == 1;
         }
         let base: usize = (0..self.dims).map(|d| idx[d] * self.strides[d]).sum();
+        let values = self.values();
         let mut acc = 0.0;
         for corner in 0..(1usize << self.dims) {
             let mut weight = 1.0;
@@ -198,7 +226,7 @@ impl Table {
                 }
             }
             if !skip {
-                acc += weight * self.values[off];
+                acc += weight * values[off];
             }
         }
         acc

@@ -10,6 +10,29 @@ fn main() {
     let path = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "tests/fixtures/small.toml".into());
+    // FLEXAIR_PAD=seed: a different heap layout (blocks of random sizes allocated, half of
+    // them freed) before loading, to sample how the timing depends on where things land.
+    let _pad: Vec<Vec<u8>> = match std::env::var("FLEXAIR_PAD")
+        .ok()
+        .and_then(|s| s.parse::<u64>().ok())
+    {
+        Some(seed) => {
+            let mut r = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let mut next = move || {
+                r = r
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (r >> 33) as usize
+            };
+            let n = 20 + next() % 200;
+            let mut v: Vec<Vec<u8>> = (0..n).map(|_| vec![1u8; 8 + next() % 1500]).collect();
+            v.retain(|_| next() % 2 == 0);
+            v
+        }
+        None => Vec::new(),
+    };
     let loaded = if let Some(n) = path.strip_prefix("synthetic:") {
         let n: usize = n.parse().unwrap_or(100);
         let text = flexair_core::synthetic::aircraft_toml(n, 4);

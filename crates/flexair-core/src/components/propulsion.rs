@@ -110,7 +110,7 @@ impl Propulsion {
 
     /// The thrust point loads at the current point kinematics into [`Loads::THRUST`] and the
     /// generalized forces.
-    #[inline]
+    #[inline(always)]
     pub fn point_loads(&self, model: &Model, st: &EvalState, loads: &mut Loads) {
         for (ie, e) in self.engines.iter().enumerate() {
             let p = &st.points.points[e.point];

@@ -90,6 +90,9 @@ pub struct Structure {
     pub dynamic: Vec<usize>,
     /// (eta, eta') state indices of each dynamic mode, in `dynamic` order.
     pub dynamic_states: Vec<(usize, usize)>,
+    /// First eta and first eta' state when every mode is dynamic and their states are
+    /// consecutive (the usual layout): [`Structure::modal_state`] then copies two blocks.
+    contiguous: Option<(usize, usize)>,
 }
 
 impl Structure {
@@ -106,6 +109,14 @@ impl Structure {
                 dynamic_states.push((eta, eta_dot));
             }
         }
+        let contiguous = match dynamic_states.first() {
+            Some(&(e0, d0)) if dynamic.len() == modes.len() => dynamic_states
+                .iter()
+                .enumerate()
+                .all(|(i, &(e, d))| e == e0 + i && d == d0 + i)
+                .then_some((e0, d0)),
+            _ => None,
+        };
         Self {
             modes,
             truncated,
@@ -113,6 +124,7 @@ impl Structure {
             residualized,
             dynamic,
             dynamic_states,
+            contiguous,
         }
     }
 
@@ -130,6 +142,15 @@ impl Structure {
     /// (solved afterwards), accelerations 0.
     #[inline]
     pub fn modal_state(&self, x: &[f64], st: &mut EvalState) {
+        let n = self.modes.len();
+        if let Some((e0, d0)) = self.contiguous {
+            // Block copies: the GAF inputs later copy these blocks again, and a block read of
+            // values just written by scalar stores stalls on store forwarding.
+            st.eta[..n].copy_from_slice(&x[e0..e0 + n]);
+            st.eta_dot[..n].copy_from_slice(&x[d0..d0 + n]);
+            st.eta_ddot[..n].fill(0.0);
+            return;
+        }
         for (k, md) in self.modes.iter().enumerate() {
             match md.role {
                 ModeRole::Dynamic { eta, eta_dot } => {

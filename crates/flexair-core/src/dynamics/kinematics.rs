@@ -162,7 +162,7 @@ impl PointKinematics {
     }
 
     /// Update the right-hand-side points at the modal state (eta, eta').
-    #[inline]
+    #[inline(always)]
     pub fn update(&mut self, pts: &[Point], eta: &[f64], eta_dot: &[f64]) {
         for &(i, need) in &self.rhs {
             let p = &pts[i];

@@ -82,7 +82,7 @@ impl BuildUpGaf {
     }
 
     /// [`AeroModel::begin`].
-    #[inline]
+    #[inline(always)]
     pub fn begin_in(
         &self,
         st: &EvalState,
@@ -121,7 +121,7 @@ impl BuildUpGaf {
     }
 
     /// [`AeroModel::elastic`].
-    #[inline]
+    #[inline(always)]
     pub fn elastic_in(&self, st: &EvalState, w: &mut BuildUpGafWork, io: AeroIo) {
         if let (Some(g), Some(w)) = (&self.gaf, w.gaf.as_mut()) {
             g.elastic(&self.stiffness, st, w, io);

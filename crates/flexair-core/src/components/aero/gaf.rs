@@ -349,7 +349,7 @@ impl Gaf {
     /// Fill xi, (b/V) xi' (the first two parts of the fused input) and, with an A2, xi'' from
     /// the evaluation state, a run of columns at a time; with `quasi_static` the rates are
     /// zero. Returns the b/V of the A1 input (0 quasi-static).
-    #[inline]
+    #[inline(always)]
     fn inputs(&self, st: &EvalState, w: &mut GafWork, quasi_static: bool) -> f64 {
         let nc = self.cols.len();
         let airspeed = st.air.airspeed;
@@ -383,25 +383,22 @@ impl Gaf {
                     };
                     xds[col] = bv * 0.0;
                 }
-                ColRun::Surfaces { col, first, len } => {
-                    let (d, dd_s) = (
+                // Element by element, both inputs in one loop: a block copy of values just
+                // written by scalar stores (or read right after as vectors by the product)
+                // stalls on store forwarding.
+                ColRun::Surfaces { col, first, len } => scaled_pair(
+                    (&mut xs[col..col + len], &mut xds[col..col + len]),
+                    (
                         &st.defl[first..first + len],
                         &st.defl_dot[first..first + len],
-                    );
-                    xs[col..col + len].copy_from_slice(d);
-                    for (o, v) in xds[col..col + len].iter_mut().zip(dd_s) {
-                        *o = bv * v;
-                    }
-                }
-                ColRun::Modes { col, first, len } => {
-                    xs[col..col + len].copy_from_slice(&st.eta[first..first + len]);
-                    for (o, v) in xds[col..col + len]
-                        .iter_mut()
-                        .zip(&st.eta_dot[first..first + len])
-                    {
-                        *o = bv * v;
-                    }
-                }
+                    ),
+                    bv,
+                ),
+                ColRun::Modes { col, first, len } => scaled_pair(
+                    (&mut xs[col..col + len], &mut xds[col..col + len]),
+                    (&st.eta[first..first + len], &st.eta_dot[first..first + len]),
+                    bv,
+                ),
             }
         }
         if let Some(dd) = dd {
@@ -422,7 +419,7 @@ impl Gaf {
 
     /// Rows of the product into the aerodynamic loads and the generalized forces, a run of
     /// rows at a time.
-    #[inline]
+    #[inline(always)]
     fn distribute(&self, out: &[f64], loads: &mut Loads) {
         let rigid = &mut loads.sources[Loads::AERO];
         for run in &self.row_runs {
@@ -573,6 +570,7 @@ impl Gaf {
 
     /// The unsteady rows with rates and the lag states `io.x` (module docs) into the loads,
     /// and the lag derivatives into `io.dx`; `stiffness` holds M w^2 of every kept mode.
+    #[inline(always)]
     pub fn elastic(&self, stiffness: &[f64], st: &EvalState, w: &mut GafWork, io: AeroIo) {
         let qbar = st.air.qbar;
         if self.static_consistency {
@@ -668,5 +666,14 @@ impl Gaf {
                 }
             }
         }
+    }
+}
+
+/// x = a and xd = f b, element by element in one loop (see [`Gaf::inputs`]).
+#[inline(always)]
+fn scaled_pair(out: (&mut [f64], &mut [f64]), src: (&[f64], &[f64]), f: f64) {
+    out.0.copy_from_slice(src.0);
+    for (xd, b) in out.1.iter_mut().zip(src.1) {
+        *xd = f * b;
     }
 }

@@ -28,7 +28,7 @@ pub struct RigidAero {
 
 impl RigidAero {
     /// The build-up loads at the evaluation state (module docs).
-    #[inline]
+    #[inline(always)]
     pub fn loads(&self, st: &EvalState) -> SourceLoads {
         let mut coef = [0.0; 6];
         self.buildup.eval(&st.vars, &mut coef);

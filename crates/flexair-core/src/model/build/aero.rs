@@ -94,18 +94,18 @@ pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec, body: &Body) -> RigidAero {
             );
         }
     }
-    let buildup = BuildUp {
-        forces: [
+    let buildup = BuildUp::new(
+        [
             coefficient(cx, &vars, f_names[0], f_terms[0]),
             coefficient(cx, &vars, f_names[1], f_terms[1]),
             coefficient(cx, &vars, f_names[2], f_terms[2]),
         ],
-        moments: [
+        [
             coefficient(cx, &vars, "Cl", &s.aero.croll),
             coefficient(cx, &vars, "Cm", &s.aero.cpitch),
             coefficient(cx, &vars, "Cn", &s.aero.cyaw),
         ],
-    };
+    );
     RigidAero {
         force_axes: ax,
         buildup,

@@ -59,26 +59,36 @@ impl Coefficient {
 /// (roll, pitch, yaw), built from [`Coefficient`]s by [`BuildUp::new`].
 ///
 /// The terms of all six are stored flat, in one block: each term holds its constant or the
-/// index of its table, and the range of its factors in one shared list, so that an evaluation
-/// walks three contiguous arrays (terms, factors, table headers) instead of one allocation per
-/// term and per factor list. The sums run in the order of the terms, as [`Coefficient::eval`].
+/// index of its table, and its factors (up to two in the term, more as a range of one shared
+/// list), so that an evaluation walks contiguous arrays (terms, table headers) instead of one
+/// allocation per term and per factor list. The sums run in the order of the terms, as [`Coefficient::eval`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct BuildUp {
     /// The terms of force0, force1, force2, Cl, Cm, Cn, one after the other.
     terms: Vec<FlatTerm>,
     /// End of each coefficient's terms in `terms`.
     ends: [usize; 6],
-    /// The factors of all terms.
+    /// The factors of the terms with more than two.
     factors: Vec<usize>,
     /// The tables of all terms.
     tables: Vec<Table>,
 }
 
-/// A term of [`BuildUp`]: its value and the range of its factors.
+/// A term of [`BuildUp`]: its value and its factors.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct FlatTerm {
     value: FlatValue,
-    factors: (usize, usize),
+    factors: Factors,
+}
+
+/// The factors of a term: none, one or two held in the term (most terms), more as a range of
+/// [`BuildUp::factors`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Factors {
+    None,
+    One(usize),
+    Two(usize, usize),
+    More(usize, usize),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,7 +105,6 @@ impl BuildUp {
         for (c, coef) in forces.into_iter().chain(moments).enumerate() {
             for t in coef.terms {
                 let start = b.factors.len();
-                b.factors.extend_from_slice(&t.factors);
                 let value = match t.value {
                     TermValue::Constant(v) => FlatValue::Constant(v),
                     TermValue::Table(table) => {
@@ -103,10 +112,16 @@ impl BuildUp {
                         FlatValue::Table(b.tables.len() - 1)
                     }
                 };
-                b.terms.push(FlatTerm {
-                    value,
-                    factors: (start, b.factors.len()),
-                });
+                let factors = match t.factors[..] {
+                    [] => Factors::None,
+                    [a] => Factors::One(a),
+                    [a, c] => Factors::Two(a, c),
+                    _ => {
+                        b.factors.extend_from_slice(&t.factors);
+                        Factors::More(start, b.factors.len())
+                    }
+                };
+                b.terms.push(FlatTerm { value, factors });
             }
             b.ends[c] = b.terms.len();
         }
@@ -120,14 +135,17 @@ impl BuildUp {
 
     #[inline]
     fn term(&self, t: &FlatTerm, vars: &[f64]) -> f64 {
-        let mut v = match t.value {
+        let v = match t.value {
             FlatValue::Constant(c) => c,
             FlatValue::Table(i) => self.tables[i].eval(vars),
         };
-        for &f in &self.factors[t.factors.0..t.factors.1] {
-            v *= vars[f];
+        // Multiplied in the order of the factors, as `Term::eval`.
+        match t.factors {
+            Factors::None => v,
+            Factors::One(a) => v * vars[a],
+            Factors::Two(a, b) => v * vars[a] * vars[b],
+            Factors::More(s, e) => self.factors[s..e].iter().fold(v, |v, &f| v * vars[f]),
         }
-        v
     }
 
     /// Evaluate all six coefficients into `out` = [force0, force1, force2, Cl, Cm, Cn].

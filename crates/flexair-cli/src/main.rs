@@ -19,6 +19,7 @@ macro_rules! say {
 mod check;
 mod fitaero;
 mod flutter;
+mod gust;
 mod linearize;
 mod logcmd;
 mod output;
@@ -29,6 +30,7 @@ mod signals;
 mod simulate;
 mod trim;
 mod trimflags;
+mod turbulence;
 
 /// Integrated flight mechanics and aeroelastic simulation of flexible aircraft.
 #[derive(Debug, Parser)]
@@ -65,6 +67,12 @@ enum Command {
     FitAero(fitaero::FitAeroArgs),
     /// Flutter and aeroservoelastic stability: eigenvalue sweeps over airspeed or gain.
     Flutter(flutter::FlutterArgs),
+    /// Discrete gusts: a family of 1 - cosine gusts from a trim, with the station-load and
+    /// load-factor envelopes.
+    Gust(gust::GustArgs),
+    /// Continuous turbulence: A-bar, N0 and the CS 25.341(b) limit loads of every station from
+    /// the linear model at a trim.
+    Turbulence(turbulence::TurbulenceArgs),
     /// MCAP log tools: `recover` a truncated or damaged log.
     Log(logcmd::LogArgs),
 }
@@ -96,6 +104,8 @@ fn main() -> ExitCode {
         Command::Linearize(args) => linearize::run(args),
         Command::FitAero(args) => fitaero::run(args),
         Command::Flutter(args) => flutter::run(args),
+        Command::Gust(args) => gust::run(args),
+        Command::Turbulence(args) => turbulence::run(args),
         Command::Log(args) => logcmd::run(args),
     };
     finish(result)

@@ -12,6 +12,8 @@ pub mod dynamics;
 pub mod error;
 pub mod fd;
 pub mod flutter;
+pub mod freqresp;
+pub mod gust_family;
 pub mod integrate;
 pub mod linearize;
 pub mod log;
@@ -25,6 +27,7 @@ pub mod small_linalg;
 pub mod spec;
 pub mod synthetic;
 pub mod trim;
+pub mod turbulence_loads;
 pub mod unsteady_fit;
 
 pub use error::{ConfigErrors, Diagnostic, Error};

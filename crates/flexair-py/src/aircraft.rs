@@ -107,6 +107,24 @@ fn environment_spec(
     Ok(spec)
 }
 
+/// The CS-25 aircraft data of a `cs25={...}` argument (the keys of a scenario gust's `cs25`).
+fn cs25_data(
+    py: Python<'_>,
+    obj: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<flexair_core::sim::scenario::Cs25Spec>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let v = py_to_json(py, obj, "cs25")?;
+    serde_json::from_value(v).map(Some).map_err(|e| {
+        invalid(
+            py,
+            "cs25",
+            format!("expected a dict with z_mo_m, mlw_kg, mtow_kg, mzfw_kg (and optionally vc_eas_m_s, vd_eas_m_s): {e}"),
+        )
+    })
+}
+
 /// An evaluator in the steady part of `spec` (atmosphere, gravity, constant wind).
 fn evaluator(py: Python<'_>, model: &Arc<Model>, spec: &EnvironmentSpec) -> PyResult<Evaluator> {
     let mut eval = Evaluator::new(Arc::clone(model));
@@ -774,6 +792,142 @@ impl PyAircraft {
             }
             let sim = Simulator::new(eval, x0, dt, solver, &solver_settings(rtol, atol)).py(py)?;
             PySimulator::new(py, sim, base)
+        })
+    }
+
+    /// A family of 1 - cosine gusts from a trim (as `flexair gust`, docs/load-cases.md):
+    /// `gradients` (m, default 10 from 9 to 107), the amplitude `amplitude_m_s` (TAS) or
+    /// `design="cs25"` with `cs25={"z_mo_m", "mlw_kg", "mtow_kg", "mzfw_kg"[, "vc_eas_m_s",
+    /// "vd_eas_m_s"]}`, up and down (or, `lateral=True`, right and left). Returns the dict of
+    /// `flexair gust --json`: `stations`, `nz`, `cases`.
+    #[pyo3(signature = (airspeed=None, altitude=None, eas=None, mach=None, gradients=None, amplitude_m_s=None, design=None, cs25=None, lateral=false, duration=10.0, dt=0.001, solver="rk4", start=0.0, threads=0, environment=None, wind_n=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn gust(
+        &self,
+        py: Python<'_>,
+        airspeed: Option<f64>,
+        altitude: Option<f64>,
+        eas: Option<f64>,
+        mach: Option<f64>,
+        gradients: Option<Vec<f64>>,
+        amplitude_m_s: Option<f64>,
+        design: Option<&str>,
+        cs25: Option<&Bound<'_, PyAny>>,
+        lateral: bool,
+        duration: f64,
+        dt: f64,
+        solver: &str,
+        start: f64,
+        threads: usize,
+        environment: Option<&Bound<'_, PyAny>>,
+        wind_n: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Py<PyAny>> {
+        use flexair_core::gust_family::{self, FamilyDirection, GustAmplitude, GustFamily};
+        guard(py, || {
+            let model = Arc::clone(self.model());
+            let spec = environment_spec(py, environment, wind_n, None)?;
+            let amplitude = match (design, amplitude_m_s) {
+                (Some("cs25"), None) => GustAmplitude::Cs25(cs25_data(py, cs25)?.ok_or_else(|| {
+                    invalid(py, "cs25", "design=\"cs25\" needs cs25={\"z_mo_m\", \"mlw_kg\", \"mtow_kg\", \"mzfw_kg\"}")
+                })?),
+                (None, Some(u)) => GustAmplitude::Given(u),
+                (Some(d), None) => {
+                    return Err(invalid(py, "design", format!("expected \"cs25\", found {d:?}")));
+                }
+                _ => {
+                    return Err(invalid(
+                        py,
+                        "amplitude_m_s",
+                        "give amplitude_m_s or design=\"cs25\" (with cs25={...}), not both",
+                    ));
+                }
+            };
+            let mut fam = GustFamily::new(
+                gradients.unwrap_or_else(|| GustFamily::gradients(9.0, 107.0, 10)),
+                amplitude,
+            );
+            fam.direction = if lateral {
+                FamilyDirection::Lateral
+            } else {
+                FamilyDirection::Vertical
+            };
+            fam.duration_s = duration;
+            fam.dt_s = dt;
+            fam.solver = solver.to_string();
+            fam.start_s = start;
+            fam.threads = threads;
+            let targets = TrimTargets {
+                airspeed,
+                eas,
+                mach,
+                altitude,
+                ..TrimTargets::default()
+            };
+            let r = py
+                .detach(|| gust_family::trim_and_run(&model, &spec, &targets, &fam))
+                .py(py)?;
+            crate::convert::json_to_py(py, &gust_family::to_json(&r))
+        })
+    }
+
+    /// Continuous-turbulence loads from the linear model at a trim (as `flexair turbulence`,
+    /// docs/load-cases.md): `frequencies=(start_hz, stop_hz, n)` (logarithmic), U_sigma by
+    /// CS 25.341(b) (with `cs25={...}` for F_g and the V_C-V_D factor) or `u_sigma_m_s`,
+    /// vertical or `lateral=True`. Returns the dict of `flexair turbulence --json`.
+    #[pyo3(signature = (airspeed=None, altitude=None, eas=None, mach=None, frequencies=(0.01, 20.0, 1000), u_sigma_m_s=None, cs25=None, lateral=false, scale_length_m=762.0, environment=None, wind_n=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn turbulence(
+        &self,
+        py: Python<'_>,
+        airspeed: Option<f64>,
+        altitude: Option<f64>,
+        eas: Option<f64>,
+        mach: Option<f64>,
+        frequencies: (f64, f64, usize),
+        u_sigma_m_s: Option<f64>,
+        cs25: Option<&Bound<'_, PyAny>>,
+        lateral: bool,
+        scale_length_m: f64,
+        environment: Option<&Bound<'_, PyAny>>,
+        wind_n: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Py<PyAny>> {
+        use flexair_core::turbulence_loads::{self, FrequencyGrid, Intensity, TurbulenceJob};
+        guard(py, || {
+            let model = Arc::clone(self.model());
+            let spec = environment_spec(py, environment, wind_n, None)?;
+            let intensity = match (u_sigma_m_s, cs25_data(py, cs25)?) {
+                (Some(u), None) => Intensity::Given(u),
+                (None, c) => Intensity::Cs25(c),
+                (Some(_), Some(_)) => {
+                    return Err(invalid(
+                        py,
+                        "u_sigma_m_s",
+                        "give u_sigma_m_s or cs25, not both",
+                    ));
+                }
+            };
+            let job = TurbulenceJob {
+                lateral,
+                grid: FrequencyGrid {
+                    start_hz: frequencies.0,
+                    stop_hz: frequencies.1,
+                    n: frequencies.2,
+                },
+                scale_length_m,
+                intensity,
+                ..TurbulenceJob::default()
+            };
+            let targets = TrimTargets {
+                airspeed,
+                eas,
+                mach,
+                altitude,
+                ..TrimTargets::default()
+            };
+            let r = py
+                .detach(|| turbulence_loads::trim_and_run(&model, &spec, &targets, &job))
+                .py(py)?;
+            crate::convert::json_to_py(py, &turbulence_loads::to_json(&r))
         })
     }
 

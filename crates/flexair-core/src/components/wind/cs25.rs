@@ -14,6 +14,13 @@
 //!   linearly from the sea-level value to 1 at Z_mo (the maximum operating altitude) and is 1
 //!   above it.
 //! - The gust acts as a true (not equivalent) air velocity: U_TAS = U_EAS sqrt(rho0 / rho).
+//!
+//! Continuous turbulence, CS 25.341(b) ([`turbulence_intensity`]): the limit turbulence
+//! intensity U_sigma = U_sigma,ref F_g (m/s TAS), U_sigma,ref = 27.43 m/s TAS at sea level,
+//! linear to 24.08 m/s at 7 315 m and constant above (to 18 288 m); at V_D half, linear in
+//! equivalent airspeed between V_C and V_D ([`speed_factor`], the same rule as above); the von
+//! Karman spectrum with scale length L = 762 m ([`TURBULENCE_SCALE_M`]). Limit loads
+//! P = P_1g +- U_sigma A-bar.
 
 /// Smallest gust gradient H (m) of CS 25.341(a)(3) (30 ft).
 pub const H_MIN: f64 = 9.0;
@@ -87,4 +94,27 @@ impl AlleviationData {
 /// alleviation factor `fg` and the speed factor `speed` ([`speed_factor`]).
 pub fn design_velocity_eas(h_gust: f64, h: f64, fg: f64, speed: f64) -> f64 {
     reference_velocity(h) * speed * fg * (h_gust / 107.0).powf(1.0 / 6.0)
+}
+
+/// The scale length of the von Karman spectrum of CS 25.341(b) (2 500 ft).
+pub const TURBULENCE_SCALE_M: f64 = 762.0;
+
+/// Reference turbulence intensity U_sigma,ref (m/s TAS) of CS 25.341(b) at V_C and geometric
+/// altitude `h` (m): 27.43 at sea level, linear to 24.08 at 7 315 m, constant above (and the
+/// sea-level value below it).
+pub fn reference_turbulence_intensity(h: f64) -> f64 {
+    const H1: f64 = 7315.0;
+    if h <= 0.0 {
+        27.43
+    } else if h >= H1 {
+        24.08
+    } else {
+        27.43 + (24.08 - 27.43) * h / H1
+    }
+}
+
+/// The limit turbulence intensity U_sigma (m/s TAS) at altitude `h` (m) with the alleviation
+/// factor `fg` and the speed factor `speed` ([`speed_factor`]).
+pub fn turbulence_intensity(h: f64, fg: f64, speed: f64) -> f64 {
+    reference_turbulence_intensity(h) * fg * speed
 }

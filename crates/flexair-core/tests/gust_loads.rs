@@ -1,0 +1,354 @@
+//! Discrete-gust families and frequency-domain turbulence loads against closed forms
+//! (docs/load-cases.md).
+
+use flexair_core::LoadedAircraft;
+use flexair_core::components::wind::TurbulenceModel;
+use flexair_core::components::wind::cs25;
+use flexair_core::freqresp::StateSpace;
+use flexair_core::gust_family::{self, FamilyDirection, GustAmplitude, GustFamily};
+use flexair_core::model::out;
+use flexair_core::sim::scenario::{self, EnvironmentSpec};
+use flexair_core::spec::load::Format;
+use flexair_core::turbulence_loads::{FrequencyGrid, TurbulenceSetup, analyse};
+use std::f64::consts::PI;
+
+fn aircraft(text: &str) -> LoadedAircraft {
+    flexair_core::load_aircraft_str("test.toml", text, Format::Toml)
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A plunging rigid aircraft: body-axis CZ = CZ_alpha alpha only, no gravity, constant
+/// density: w' = -a (w + U(t)) with a = qbar S (-CZ_alpha) / (m V) for small alpha.
+fn plunge(cza: f64) -> LoadedAircraft {
+    aircraft(&format!(
+        r#"[metadata]
+name = "plunge"
+provenance = "flexair test: hand-written"
+[reference]
+frame = "body"
+area_m2 = 20.0
+chord_m = 2.0
+span_m = 10.0
+aero_reference_point_m = [0.0, 0.0, 0.0]
+[mass]
+mass_kg = 2000.0
+cg_m = [0.0, 0.0, 0.0]
+inertia = {{ ixx_kg_m2 = 3000.0, iyy_kg_m2 = 4000.0, izz_kg_m2 = 6000.0 }}
+[aero]
+force_axes = "body"
+CZ = [{{ constant = {cza}, factors = ["alpha"] }}]
+[initial]
+altitude_m = 1000.0
+airspeed_m_s = 100.0
+"#
+    ))
+}
+
+fn plunge_environment() -> EnvironmentSpec {
+    scenario::parse_str(
+        "scenario.toml",
+        "[environment]\ngravity = false\n[environment.atmosphere]\nkind = \"constant\"\ndensity_kg_m3 = 1.2\nspeed_of_sound_m_s = 340.0\ntemperature_k = 288.15\n",
+        Format::Toml,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+    .spec
+    .environment
+}
+
+/// The closed form of the plunge's load factor in a 1 - cosine gust of peak `u0` and
+/// frequency omega = pi V / H starting at t = 0: eps' = -a eps + U'(t), n = a eps / g0.
+fn plunge_closed_form(t: f64, a: f64, u0: f64, omega: f64) -> f64 {
+    let during = |t: f64| {
+        0.5 * u0
+            * omega
+            * (a * (omega * t).sin() - omega * (omega * t).cos() + omega * (-a * t).exp())
+            / (a * a + omega * omega)
+    };
+    let big_t = 2.0 * PI / omega;
+    let eps = if t <= big_t {
+        during(t)
+    } else {
+        during(big_t) * (-a * (t - big_t)).exp()
+    };
+    a * eps / 9.80665
+}
+
+#[test]
+fn a_gust_family_on_the_plunge_model_peaks_where_the_closed_form_does() {
+    let (cza, rho, v, s, m) = (-5.0, 1.2, 100.0, 20.0, 2000.0);
+    let a_coef = 0.5 * rho * v * v * s * (-cza) / (m * v);
+    let ac = plunge(cza);
+    let env = plunge_environment();
+    let x0 = flexair_core::dynamics::Evaluator::new(ac.model.clone()).initial_state();
+    let u0 = ac.model.initial.inputs.clone();
+    let amp = 0.1;
+    let mut fam = GustFamily::new(vec![20.0, 50.0, 100.0], GustAmplitude::Given(amp));
+    fam.duration_s = 3.0;
+    fam.threads = 2;
+    let r = gust_family::run_family(&ac.model, &env, &x0, &u0, &fam, &[])
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.cases.len(), 6);
+    let mut best = (f64::NEG_INFINITY, 0.0);
+    for (k, c) in r.cases.iter().enumerate() {
+        let h = [20.0, 50.0, 100.0][k / 2];
+        assert_eq!(c.gradient_m, h);
+        let up = k % 2 == 0;
+        assert_eq!(c.sense, if up { "up" } else { "down" });
+        let omega = PI * v / h;
+        // The closed form's extremes on the same 1 ms grid.
+        let (mut want_max, mut want_min, mut t_max) = (f64::NEG_INFINITY, f64::INFINITY, 0.0);
+        for i in 0..=3000 {
+            let t = i as f64 * 1e-3;
+            // No gravity: nz is the gust increment alone.
+            let n = if up { 1.0 } else { -1.0 } * plunge_closed_form(t, a_coef, amp, omega);
+            if n > want_max {
+                want_max = n;
+                t_max = t;
+            }
+            want_min = want_min.min(n);
+        }
+        let peak = want_max.abs().max(want_min.abs());
+        assert!(peak > 1e-3);
+        // The neglected terms are of order (U0/V)^2 relative (module docs of the plunge check).
+        assert!(
+            (c.nz.max - want_max).abs() < 1e-5 * peak,
+            "{h} {up}: {} vs {want_max}",
+            c.nz.max
+        );
+        assert!(
+            (c.nz.min - want_min).abs() < 1e-5 * peak,
+            "{h} {up}: {} vs {want_min}",
+            c.nz.min
+        );
+        if up {
+            assert!(
+                (c.nz.t_max - t_max).abs() <= 2e-3,
+                "{} vs {t_max}",
+                c.nz.t_max
+            );
+            assert!((c.amplitude_m_s - amp).abs() < 1e-15);
+        } else {
+            assert!((c.amplitude_m_s + amp).abs() < 1e-15);
+        }
+        if c.nz.max > best.0 {
+            best = (c.nz.max, h);
+        }
+    }
+    // The envelope names the case with the largest load factor.
+    assert_eq!(r.nz.max, best.0);
+    assert_eq!(r.nz.gradient_m_max, best.1);
+    assert_eq!(r.nz.sense_max, "up");
+    assert_eq!(r.nz.sense_min, "down");
+    // The result does not depend on the number of threads.
+    fam.threads = 1;
+    let r1 = gust_family::run_family(&ac.model, &env, &x0, &u0, &fam, &[]).unwrap();
+    for (a, b) in r.cases.iter().zip(&r1.cases) {
+        assert_eq!(a.nz, b.nz);
+    }
+    let _ = out::NZ;
+}
+
+#[test]
+fn cs25_family_settings_are_checked_with_the_field_named() {
+    let ac = plunge(-5.0);
+    let env = plunge_environment();
+    let (x0, u0) = (
+        flexair_core::dynamics::Evaluator::new(ac.model.clone()).initial_state(),
+        ac.model.initial.inputs.clone(),
+    );
+    let data = flexair_core::sim::scenario::Cs25Spec {
+        z_mo_m: 12_000.0,
+        mlw_kg: 1800.0,
+        mtow_kg: 2000.0,
+        mzfw_kg: 1700.0,
+        vc_eas_m_s: None,
+        vd_eas_m_s: None,
+    };
+    // H outside 9..107 m under CS-25.
+    let fam = GustFamily::new(vec![5.0, 50.0], GustAmplitude::Cs25(data.clone()));
+    let e = gust_family::run_family(&ac.model, &env, &x0, &u0, &fam, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("gradient_m") && e.contains("9 to 107"), "{e}");
+    // MLW above MTOW.
+    let mut bad = data.clone();
+    bad.mlw_kg = 3000.0;
+    let fam = GustFamily::new(vec![50.0], GustAmplitude::Cs25(bad));
+    let e = gust_family::run_family(&ac.model, &env, &x0, &u0, &fam, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cs25.mlw_kg"), "{e}");
+    // No gradients, a bad step.
+    let fam = GustFamily::new(vec![], GustAmplitude::Given(1.0));
+    assert!(
+        gust_family::run_family(&ac.model, &env, &x0, &u0, &fam, &[])
+            .unwrap_err()
+            .to_string()
+            .contains("gradients")
+    );
+    let mut fam = GustFamily::new(vec![50.0], GustAmplitude::Given(1.0));
+    fam.dt_s = -1.0;
+    assert!(
+        gust_family::run_family(&ac.model, &env, &x0, &u0, &fam, &[])
+            .unwrap_err()
+            .to_string()
+            .contains("dt")
+    );
+    // A CS-25 family's amplitude is the design gust velocity at the start condition.
+    let mut fam = GustFamily::new(vec![107.0], GustAmplitude::Cs25(data.clone()));
+    fam.duration_s = 0.1;
+    fam.direction = FamilyDirection::Vertical;
+    let r = gust_family::run_family(&ac.model, &env, &x0, &u0, &fam, &[]).unwrap();
+    let fg = cs25::AlleviationData {
+        z_mo: 12_000.0,
+        mlw: 1800.0,
+        mtow: 2000.0,
+        mzfw: 1700.0,
+    }
+    .at(1000.0);
+    // Constant atmosphere of density 1.2: TAS = EAS sqrt(1.225 / 1.2).
+    let want = cs25::reference_velocity(1000.0) * fg * (1.225f64 / 1.2).sqrt();
+    assert!(
+        (r.cases[0].amplitude_m_s - want).abs() < 1e-12 * want,
+        "{} vs {want}",
+        r.cases[0].amplitude_m_s
+    );
+}
+
+#[test]
+fn cs25_turbulence_intensity_follows_the_regulation() {
+    // CS 25.341(b)(3): 27.43 m/s TAS at sea level, linear to 24.08 m/s at 7 315 m, constant
+    // above; half at V_D.
+    assert_eq!(cs25::reference_turbulence_intensity(0.0), 27.43);
+    assert!((cs25::reference_turbulence_intensity(7315.0) - 24.08).abs() < 1e-12);
+    assert!((cs25::reference_turbulence_intensity(3657.5) - 0.5 * (27.43 + 24.08)).abs() < 1e-12);
+    assert_eq!(cs25::reference_turbulence_intensity(12_000.0), 24.08);
+    // In feet: 90 fps and 79 fps.
+    assert!((27.43_f64 / 0.3048 - 90.0).abs() < 0.01);
+    assert!((24.08_f64 / 0.3048 - 79.0).abs() < 0.01);
+    assert!(
+        (cs25::turbulence_intensity(0.0, 1.0, cs25::speed_factor(200.0, 150.0, 200.0)) - 13.715)
+            .abs()
+            < 1e-12
+    );
+    assert_eq!(cs25::TURBULENCE_SCALE_M, 762.0);
+}
+
+/// First-order system y' = -a y + b w in the first-order Dryden spectrum (the u component):
+/// A-bar^2 = tau b^2 / (a (1 + a tau)) and N0 = sqrt(a / tau) / (2 pi), tau = L / V.
+#[test]
+fn a_bar_and_n0_of_a_first_order_system_match_the_closed_form() {
+    let (a, b, l, v) = (2.0, 3.0, 300.0, 150.0);
+    let tau = l / v;
+    let ss = StateSpace {
+        n: 1,
+        m: 1,
+        p: 1,
+        a: &[-a],
+        b: &[b],
+        c: &[1.0],
+        d: &[0.0],
+    };
+    let setup = TurbulenceSetup {
+        model: TurbulenceModel::Dryden,
+        scale_length_m: l,
+        component: 0,
+        airspeed: v,
+        grid: FrequencyGrid {
+            start_hz: 1e-5,
+            stop_hz: 1e4,
+            n: 20_000,
+        },
+        columns: vec![(0, 0.0)],
+        outputs: vec![0],
+        u_sigma: 10.0,
+    };
+    let r = analyse(&ss, &[5.0], &setup).unwrap();
+    let want = (tau * b * b / (a * (1.0 + a * tau))).sqrt();
+    let n0 = (a / tau).sqrt() / (2.0 * PI);
+    let o = &r.outputs[0];
+    eprintln!("A-bar {} vs {want}; N0 {} vs {n0}", o.a_bar, o.n0_hz);
+    assert!((o.a_bar - want).abs() < 1e-6 * want);
+    // The omega^2 integrand decays as 1/omega^2: the grid's end at 1e4 Hz cuts about
+    // 1 / (tau^2 omega_max) of it.
+    assert!((o.n0_hz - n0).abs() < 1e-4 * n0, "{} vs {n0}", o.n0_hz);
+    assert_eq!(o.value_1g, 5.0);
+    assert!((o.limit_max - (5.0 + 10.0 * o.a_bar)).abs() < 1e-12);
+    assert!((o.limit_min - (5.0 - 10.0 * o.a_bar)).abs() < 1e-12);
+    assert_eq!(r.method, "modal");
+}
+
+/// Two zones: a delay alone changes nothing; two equal columns with the same delay double
+/// A-bar; with delays tau1, tau2 the integrand is |G|^2 2 (1 + cos(omega (tau2 - tau1))),
+/// integrated here independently by Simpson's rule on a uniform grid.
+#[test]
+fn zone_delays_enter_as_phase_factors() {
+    let (w0, z) = (6.0, 0.1);
+    let a = [0.0, 1.0, -w0 * w0, -2.0 * z * w0];
+    // Row-major n x m: both columns are (0, 1).
+    let b = [0.0, 0.0, 1.0, 1.0];
+    let c = [1.0, 0.0];
+    let d = [0.0, 0.0];
+    let ss = StateSpace {
+        n: 2,
+        m: 2,
+        p: 1,
+        a: &a,
+        b: &b,
+        c: &c,
+        d: &d,
+    };
+    let base = TurbulenceSetup {
+        model: TurbulenceModel::VonKarman,
+        scale_length_m: 762.0,
+        component: 2,
+        airspeed: 200.0,
+        grid: FrequencyGrid {
+            start_hz: 1e-4,
+            stop_hz: 200.0,
+            n: 40_000,
+        },
+        columns: vec![(0, 0.0)],
+        outputs: vec![0],
+        u_sigma: 1.0,
+    };
+    let one = analyse(&ss, &[0.0], &base).unwrap().outputs[0].a_bar;
+    assert!(one > 1e-3, "{one}");
+    let mut s = base.clone();
+    s.columns = vec![(0, 0.3)];
+    let delayed = analyse(&ss, &[0.0], &s).unwrap().outputs[0].a_bar;
+    assert!((delayed - one).abs() < 1e-12 * one, "{delayed} vs {one}");
+    s.columns = vec![(0, 0.1), (1, 0.1)];
+    let two = analyse(&ss, &[0.0], &s).unwrap().outputs[0].a_bar;
+    assert!((two - 2.0 * one).abs() < 1e-9 * one);
+    let (t1, t2) = (0.0, 0.15);
+    s.columns = vec![(0, t1), (1, t2)];
+    let got = analyse(&ss, &[0.0], &s).unwrap().outputs[0].a_bar;
+    // Independent: Simpson on omega in [0, 2 pi 200] with the closed-form |G|^2.
+    let n = 2_000_000;
+    let wmax = 2.0 * PI * 200.0;
+    let hstep = wmax / n as f64;
+    let f = |w: f64| {
+        let g2 = 1.0 / ((w0 * w0 - w * w).powi(2) + (2.0 * z * w0 * w).powi(2));
+        let phi = flexair_core::components::wind::turbulence::temporal_psd(
+            TurbulenceModel::VonKarman,
+            2,
+            1.0,
+            762.0,
+            200.0,
+            w,
+        );
+        g2 * 2.0 * (1.0 + (w * (t2 - t1)).cos()) * phi
+    };
+    let mut sum = f(0.0) + f(wmax);
+    for k in 1..n {
+        sum += f(k as f64 * hstep) * if k % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    let want = (sum * hstep / 3.0).sqrt();
+    eprintln!("two zones: A-bar {got} vs Simpson {want}");
+    assert!((got - want).abs() < 1e-4 * want, "{got} vs {want}");
+    assert!(
+        (got - 2.0 * one).abs() > 1e-3 * one,
+        "the delay must matter"
+    );
+}

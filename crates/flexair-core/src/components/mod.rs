@@ -34,6 +34,7 @@ pub mod control_laws;
 pub mod environment;
 pub mod propulsion;
 pub mod sensors;
+pub mod stations;
 pub mod structure;
 pub mod wind;
 

@@ -49,6 +49,14 @@ impl Engine {
         self.commanded_at(throttle, self.ratio(vars))
     }
 
+    /// The thrust force in body axes, F = T (a_b + theta x a_b), at the point's elastic
+    /// rotation `theta` (module docs).
+    #[inline(always)]
+    pub fn force_b(&self, theta: &Vector3<f64>, thrust: f64) -> Vector3<f64> {
+        let a = self.axis_b;
+        (a + theta.cross(&a)) * thrust
+    }
+
     /// Commanded thrust for `throttle` with the thrust ratio `ratio`.
     #[inline]
     pub fn commanded_at(&self, throttle: f64, ratio: f64) -> f64 {
@@ -114,8 +122,7 @@ impl Propulsion {
     pub fn point_loads(&self, model: &Model, st: &EvalState, loads: &mut Loads) {
         for (ie, e) in self.engines.iter().enumerate() {
             let p = &st.points.points[e.point];
-            let a = e.axis_b;
-            let fe = (a + p.theta.cross(&a)) * st.thrust[ie];
+            let fe = e.force_b(&p.theta, st.thrust[ie]);
             loads.add_point_force(
                 Loads::THRUST,
                 &p.r,

@@ -65,6 +65,8 @@ struct Work {
     lags: std::ops::Range<usize>,
     /// The wind field's turbulence samples.
     wind: crate::components::wind::WindScratch,
+    /// The station loads of the last evaluation with outputs (6 per station).
+    stations: Vec<f64>,
 }
 
 /// The point-kinematics needs of the right-hand side (engines: position; fed-back sensors and
@@ -87,6 +89,7 @@ fn point_needs(model: &Model) -> (Vec<PointNeed>, Vec<usize>) {
             outputs.push(p);
         }
     }
+    outputs.extend(model.stations.points(&model.propulsion.engines));
     (needs, outputs)
 }
 
@@ -131,6 +134,7 @@ impl Evaluator {
                     .collect(),
                 lags: model.aero.structure().states.clone(),
                 wind: Default::default(),
+                stations: vec![0.0; 6 * model.stations.stations.len()],
             },
             outside_grid_evaluations: 0,
             last_residual_iterations: 0,
@@ -373,6 +377,20 @@ impl Work {
         if y.is_some() || loads.is_some() {
             st.points
                 .update_outputs(&model.structure.points, &st.eta, &st.eta_dot, &st.eta_ddot);
+            if !model.stations.is_empty() {
+                // The aerodynamic zones' (F_z, r_z) pairs plug in here, indexed by zone, once
+                // the aerodynamic model reports them ([[aero.zones]]; docs/loads.md). Until
+                // then there are none, and the build refuses any zone name.
+                let zones: &[(Vector3<f64>, Vector3<f64>)] = &[];
+                let input = crate::components::stations::SummationInput {
+                    st,
+                    aero: &self.loads.sources[Loads::AERO],
+                    zones,
+                };
+                model
+                    .stations
+                    .evaluate(&model.propulsion.engines, &input, &mut self.stations);
+            }
         }
         if let Some(y) = y {
             self.write_outputs(model, x, y);
@@ -403,6 +421,7 @@ impl Work {
             );
         }
         outputs::write_environment(st, &mut y[ob.environment.clone()]);
+        y[ob.stations.clone()].copy_from_slice(&self.stations);
     }
 
     fn write_loads(&self, model: &Model, l: &mut [f64]) {
@@ -422,6 +441,7 @@ impl Work {
                 i += 6;
             }
         }
+        l[i..i + self.stations.len()].copy_from_slice(&self.stations);
     }
 }
 

@@ -247,6 +247,13 @@ pub enum OutputRole {
         /// Index into [`crate::model::out::ENVIRONMENT`].
         index: usize,
     },
+    /// Load `component` (fx, fy, fz, mx, my, mz) of monitoring station `station`.
+    Station {
+        /// Station index.
+        station: usize,
+        /// Component 0..6.
+        component: usize,
+    },
 }
 
 /// Index ranges of the output groups.
@@ -264,8 +271,11 @@ pub struct OutputBlocks {
     pub sensors: Range<usize>,
     /// Outputs of registered components.
     pub components: Range<usize>,
-    /// Environment outputs (atmosphere and wind at the CG), the last ones.
+    /// Environment outputs (atmosphere and wind at the CG).
     pub environment: Range<usize>,
+    /// Station loads (`load.STATION.fx` ...), after every other output (docs/loads.md).
+    #[serde(default)]
+    pub stations: Range<usize>,
 }
 
 /// The layout of a model's signals: blocks and the role of every signal.

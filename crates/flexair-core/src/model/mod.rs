@@ -20,6 +20,7 @@ pub use crate::components::aero::{AeroModel, AeroStructure, Aerodynamics, BuildU
 pub use crate::components::control_laws::{ControlLaw, ControlLaws, FeedbackSignal};
 pub use crate::components::propulsion::{Engine, Propulsion};
 pub use crate::components::sensors::{Sensor, Sensors};
+pub use crate::components::stations::{LumpedMass, Station, StationMethod, Stations};
 pub use crate::components::structure::{Mode, ModeRole, Point, Structure};
 pub use crate::spec::{ForceAxes, SensorKind, Symmetry};
 
@@ -116,6 +117,8 @@ pub struct Model {
     pub control_laws: ControlLaws,
     /// Registered components ([`crate::components::Component`]).
     pub components: Vec<Installed>,
+    /// Monitoring stations and lumped masses (docs/loads.md).
+    pub stations: Stations,
     /// Initial condition.
     pub initial: InitialCondition,
     /// State names and units.

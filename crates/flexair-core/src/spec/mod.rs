@@ -56,8 +56,74 @@ pub struct AircraftSpec {
     /// [`crate::components::Registry`]; each entry is checked by its factory.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub components: BTreeMap<String, Vec<serde_json::Value>>,
+    /// Lumped masses at points (`[[masses]]`), for the force summation of station loads
+    /// (docs/loads.md); they do not change the rigid-body mass properties of `[mass]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub masses: Vec<LumpedMassSpec>,
+    /// Monitoring stations (`[[stations]]`): cuts whose internal loads are outputs
+    /// `load.NAME.fx` ... `load.NAME.mz` (docs/loads.md).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stations: Vec<StationSpec>,
     /// Initial condition used by `flexair simulate` without `--trim`.
     pub initial: InitialSpec,
+}
+
+/// A lumped (point) mass at a structural point: it moves with the point's mode shapes; no
+/// rotary inertia (docs/loads.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LumpedMassSpec {
+    /// The point it sits at (a key of `[points]`).
+    pub point: String,
+    /// Its mass (positive).
+    pub mass_kg: f64,
+}
+
+/// How a station's loads are computed (docs/loads.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum StationMethod {
+    /// Force summation: the external and inertial forces on the summed side.
+    #[default]
+    ForceSummation,
+    /// Mode displacement: the sum of the station's load coefficients times the modal
+    /// displacements.
+    ModeDisplacement,
+}
+
+/// A monitoring station: a cut through the structure at `position_m`, with its axes and the
+/// side whose forces are summed (docs/loads.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StationSpec {
+    /// Unique name (outputs `load.NAME.fx` ... `load.NAME.mz`).
+    pub name: String,
+    /// The cut point the moments are taken about, in the file's frame.
+    pub position_m: [f64; 3],
+    /// Orientation of the station axes relative to the body axes, as 3-2-1 Euler angles
+    /// [roll, pitch, yaw] (the convention of a point's `orientation_deg`). Default: the body
+    /// axes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axes_deg: Option<[f64; 3]>,
+    /// Force summation (default) or mode displacement.
+    #[serde(default)]
+    pub method: StationMethod,
+    /// Points on the summed side (force summation): their lumped masses and the engines
+    /// mounted at them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<String>,
+    /// Aerodynamic zones on the summed side (force summation; names of `[[aero.zones]]`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub zones: Vec<String>,
+    /// The whole aerodynamic force and moment of the aircraft (rigid build-up at the
+    /// aerodynamic reference point and the GAF's body rows) lie on the summed side (force
+    /// summation; a station whose summed side holds the aerodynamic reference point).
+    #[serde(default)]
+    pub whole_aero: bool,
+    /// Mode displacement: the station loads per unit modal displacement of every mode, in the
+    /// station axes [fx, fy, fz (N), mx, my, mz (N m)] (as an FE model gives them).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub mode_loads: BTreeMap<String, [f64; 6]>,
 }
 
 /// A linear feedback law: command += gain * TF(s) * output, summed with the pilot (or trim)

@@ -3,13 +3,13 @@
 use super::convert::DEG;
 use super::{Ctx, Layouts};
 use crate::components::Installed;
-use crate::model::{InitialCondition, InputRole, ModeRole, Signals, Structure};
+use crate::model::{InitialCondition, InputRole, ModeRole, Signals, Stations, Structure};
 use crate::spec::AircraftSpec;
 use nalgebra::Vector3;
 
-/// Aerodynamic and thrust forces and moments, the generalized forces, then the loads of the
-/// registered components that apply any.
-pub(super) fn loads(st: &Structure, components: &[Installed]) -> Signals {
+/// Aerodynamic and thrust forces and moments, the generalized forces, the loads of the
+/// registered components that apply any, then the station loads (`load.STATION.fx` ...).
+pub(super) fn loads(st: &Structure, components: &[Installed], stations: &Stations) -> Signals {
     const PARTS: [(&str, &str); 6] = [
         ("fx", "N"),
         ("fy", "N"),
@@ -31,6 +31,9 @@ pub(super) fn loads(st: &Structure, components: &[Installed]) -> Signals {
     }
     for c in components.iter().filter(|c| c.load_source.is_some()) {
         push(&mut loads, c.component.name());
+    }
+    for s in &stations.stations {
+        push(&mut loads, &format!("load.{}", s.name));
     }
     loads
 }

@@ -34,6 +34,10 @@ fn signal(
             }
             Some(FeedbackSignal::Sensor { sensor, channel })
         }
+        OutputRole::Station { .. } => {
+            cx.err(format!("{p}.output"), format!("station load `{}` depends on the accelerations (an algebraic loop); feed back a rate, angle or air-data output", cl.output));
+            None
+        }
         OutputRole::ResidualizedMode { .. }
         | OutputRole::Component { .. }
         | OutputRole::Environment { .. } => {
@@ -102,6 +106,16 @@ pub(super) fn build(
     for (i, cl) in s.control_laws.iter().enumerate() {
         let p = format!("control_laws[{i}]");
         let Some(output) = lay.outputs.index(&cl.output) else {
+            // Station loads are outputs too, added after the control laws' states.
+            let station_load = s.stations.iter().any(|st| {
+                crate::components::stations::COMPONENTS
+                    .iter()
+                    .any(|(c, _)| cl.output == format!("load.{}.{c}", st.name))
+            });
+            if station_load {
+                cx.err(format!("{p}.output"), format!("station load `{}` depends on the accelerations (an algebraic loop); feed back a rate, angle or air-data output", cl.output));
+                continue;
+            }
             cx.err(
                 format!("{p}.output"),
                 format!(

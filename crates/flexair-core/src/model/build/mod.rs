@@ -10,6 +10,7 @@ mod initial;
 mod laws;
 mod mass;
 mod sensors;
+mod stations;
 mod structure;
 
 use super::*;
@@ -160,7 +161,9 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
     let control_laws = laws::build(cx, s, &actuators, &propulsion, &sensors, &mut lay);
     let components = components::build(cx, s, registry, &st, &mut lay);
     sensors::environment_outputs(&mut lay);
-    let loads = initial::loads(&st, &components);
+    // Station outputs after the environment's: a model without stations keeps its outputs.
+    let stations = stations::build(cx, s, &st, &propulsion, &mut lay, &mut notes);
+    let loads = initial::loads(&st, &components, &stations);
     let initial = initial::build(cx, s, &st, &lay);
     let aero = BuildUpGaf::new(rigid, gaf, &st);
     Some(Model {
@@ -176,6 +179,7 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
         aero: Aerodynamics::BuildUpGaf(Arc::new(aero)),
         control_laws,
         components,
+        stations,
         initial,
         states: lay.states,
         inputs: lay.inputs,

@@ -3,7 +3,7 @@
 //! The reference is docs/aircraft-format.md, *Named parameters*.
 //!
 //! **Paths** follow the file: table keys joined by `.`; the items of the lists `modes`,
-//! `surfaces`, `engines`, `sensors`, `control_laws` and `components.KIND` by their `name`
+//! `surfaces`, `engines`, `sensors`, `control_laws`, `stations` and `components.KIND` by their `name`
 //! (`modes.wing_bend_1.frequency_hz`, `control_laws.q_damper.gain`); map entries by their key
 //! (`points.nose.position_m[0]`, `initial.controls.throttle`); the items of every other list,
 //! and vector and matrix entries, by index (`aero.CL[1].table.values[3]`,
@@ -229,7 +229,14 @@ struct Paths {
 }
 
 /// Lists whose items are addressed by name (besides `components.KIND`).
-const NAMED: [&str; 5] = ["modes", "surfaces", "engines", "sensors", "control_laws"];
+const NAMED: [&str; 6] = [
+    "modes",
+    "surfaces",
+    "engines",
+    "sensors",
+    "control_laws",
+    "stations",
+];
 
 /// The label of each item of a named list: its name when that is a non-empty string no other
 /// item of the list has (the others are addressed by index).
@@ -734,6 +741,11 @@ fn unit(segs: &[Seg], root: &Value, model: &Model) -> String {
     match s.as_slice() {
         [K("modes"), I(_), K("shapes"), K(_), K("translation"), I(_)] => fixed("m per unit η"),
         [K("modes"), I(_), K("shapes"), K(_), K("rotation"), I(_)] => fixed("rad per unit η"),
+        [K("stations"), I(_), K("mode_loads"), K(_), I(c)] => fixed(if *c < 3 {
+            "N per unit η"
+        } else {
+            "N m per unit η"
+        }),
         [K("modes"), I(_), K("damping_ratio")]
         | [K("surfaces"), I(_), K("actuator"), K("damping_ratio")]
         | [K("engines"), I(_), K("thrust_axis"), I(_)]

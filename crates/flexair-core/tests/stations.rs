@@ -687,3 +687,47 @@ fn bad_station_input_is_refused_with_located_errors() {
         "{msg}"
     );
 }
+
+#[test]
+fn station_and_mass_numbers_are_named_parameters() {
+    let a =
+        flexair_core::load_aircraft_str("p.toml", &transport(FLEX_STATIONS), Format::Toml).unwrap();
+    let params = a.params();
+    let find = |p: &str| {
+        params.iter().find(|x| x.path == p).unwrap_or_else(|| {
+            panic!(
+                "{p} not in {:?}",
+                params.iter().map(|x| &x.path).collect::<Vec<_>>()
+            )
+        })
+    };
+    assert_eq!(
+        find("stations.wing_root_md.mode_loads.bend[3]").unit,
+        "N m per unit η"
+    );
+    assert_eq!(
+        find("stations.wing_root_md.mode_loads.bend[2]").unit,
+        "N per unit η"
+    );
+    assert_eq!(find("stations.wing_root_r.position_m[1]").unit, "m");
+    assert_eq!(find("masses[0].mass_kg").unit, "kg");
+    // Another 1000 kg outboard adds 1000 kg times the specific force (about 0.9 g up at the
+    // initial state) to the root shear.
+    let b = a
+        .with_params(&[("masses[0].mass_kg".into(), 2000.0)])
+        .unwrap();
+    let shear = |m: &Arc<Model>| {
+        let mut e = Evaluator::new(m.clone());
+        let x = e.initial_state();
+        let (_, y, _) = e.evaluate_all(0.0, &x, &m.initial.inputs);
+        station(m, &y, "wing_root_r")[2]
+    };
+    let (s1, s2) = (shear(&a.model), shear(&b.model));
+    assert!(s2 > s1 + 1000.0 * G * 0.5, "{s1} -> {s2}");
+    let bad = a.with_params(&[("masses[1].mass_kg".into(), -1.0)]);
+    let msg = bad.err().unwrap().to_string();
+    assert!(
+        msg.contains("masses[1].mass_kg") && msg.contains("positive mass"),
+        "{msg}"
+    );
+}

@@ -618,8 +618,21 @@ pub fn run_family(
 /// The tracked channels of `model`: every component of every monitoring station, in the
 /// model's output order.
 pub fn station_channels(model: &Model) -> Vec<Channel> {
-    let _ = model;
-    Vec::new()
+    const COMPONENTS: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];
+    model
+        .layout
+        .outputs
+        .iter()
+        .enumerate()
+        .filter_map(|(i, role)| match role {
+            crate::model::OutputRole::Station { station, component } => Some(Channel {
+                station: model.stations.stations[*station].name.clone(),
+                component: COMPONENTS[*component].to_string(),
+                output: i,
+            }),
+            _ => None,
+        })
+        .collect()
 }
 
 /// The JSON of a result (the `flexair gust --json` document and the Python dict): `stations`,

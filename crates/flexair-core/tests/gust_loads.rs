@@ -352,3 +352,138 @@ fn zone_delays_enter_as_phase_factors() {
         "the delay must matter"
     );
 }
+
+/// A rigid aircraft with lumped masses and a wing-root station (force summation: the wing
+/// mass's inertia and weight), trimmed level.
+const STATION_AIRCRAFT: &str = r#"
+[metadata]
+name = "gust-station-test"
+provenance = "flexair test: hand-written"
+[reference]
+area_m2 = 60.0
+chord_m = 3.0
+span_m = 30.0
+aero_reference_point_m = [0.3, 0.0, 0.0]
+[mass]
+mass_kg = 20000.0
+cg_m = [0.0, 0.0, 0.0]
+inertia = { ixx_kg_m2 = 300000.0, iyy_kg_m2 = 900000.0, izz_kg_m2 = 1150000.0 }
+[points]
+wing_r = { position_m = [0.0, 6.0, 0.0] }
+wing_l = { position_m = [0.0, -6.0, 0.0] }
+body = { position_m = [0.0, 0.0, 0.0] }
+[[masses]]
+point = "wing_r"
+mass_kg = 2000.0
+[[masses]]
+point = "wing_l"
+mass_kg = 2000.0
+[[masses]]
+point = "body"
+mass_kg = 16000.0
+[[stations]]
+name = "wing_root_r"
+position_m = [0.0, 2.0, 0.0]
+points = ["wing_r"]
+[[surfaces]]
+name = "elevator"
+min_deg = -25.0
+max_deg = 20.0
+actuator = { model = "none" }
+[[engines]]
+name = "engine"
+point = "body"
+max_thrust_n = 80000.0
+[aero]
+CL = [{ constant = 0.2 }, { constant = 5.0, factors = ["alpha"] }, { constant = 0.3, factors = ["elevator"] }]
+CD = [{ constant = 0.03 }, { constant = 0.4, factors = ["alpha", "alpha"] }]
+Cm = [{ constant = 0.02 }, { constant = -0.8, factors = ["alpha"] }, { constant = -1.2, factors = ["elevator"] }, { constant = -12.0, factors = ["q_hat"] }]
+[initial]
+altitude_m = 3000.0
+airspeed_m_s = 120.0
+controls = { throttle = 0.3 }
+"#;
+
+/// The family's station extremes and correlated loads equal those found in an independent run
+/// of the same gust through a scenario file (`run::prepare`), sample by sample.
+#[test]
+fn station_extremes_and_correlated_loads_equal_an_independent_run() {
+    use flexair_core::run::{self, SimulationJob, Start, TrimTargets};
+    let ac = aircraft(STATION_AIRCRAFT);
+    let channels = gust_family::station_channels(&ac.model);
+    assert_eq!(channels.len(), 6);
+    assert_eq!(channels[2].component, "fz");
+    let env = EnvironmentSpec::default();
+    let targets = TrimTargets::default();
+    let op = run::trim_in(&ac.model, &targets, &run::steady_environment(&env).unwrap()).unwrap();
+    let (h, amp) = (40.0, 8.0);
+    let mut fam = GustFamily::new(vec![h], GustAmplitude::Given(amp));
+    fam.duration_s = 2.0;
+    fam.dt_s = 2e-3;
+    let r = gust_family::run_family(&ac.model, &env, &op.x, &op.u, &fam, &channels).unwrap();
+    let v = op.y[out::AIRSPEED];
+    for (case, angle) in r.cases.iter().zip(["0.0", "180.0"]) {
+        let sc = scenario::parse_str(
+            "s.toml",
+            &format!(
+                "[environment]\n[[environment.gusts]]\nkind = \"one_minus_cosine\"\nstart_s = 0.0\nangle_deg = {angle}\ngradient_m = {h}\namplitude_m_s = {amp}\nairspeed_m_s = {v}\n"
+            ),
+            Format::Toml,
+        )
+        .unwrap()
+        .spec;
+        let job = SimulationJob {
+            scenario: sc,
+            duration: Some(2.0),
+            dt: Some(2e-3),
+            solver: Some("rk4".into()),
+            start: Start::State {
+                x: op.x.clone(),
+                u: Some(op.u.clone()),
+            },
+            ..Default::default()
+        };
+        let p = run::prepare(&ac, &job).unwrap();
+        let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
+        p.execute::<flexair_core::Error>(
+            None,
+            &mut |s| {
+                rows.push((s.t, s.y.to_vec()));
+                Ok(())
+            },
+            None,
+        )
+        .unwrap();
+        for ch in &channels {
+            let (mut best, mut worst) = ((f64::NEG_INFINITY, 0usize), (f64::INFINITY, 0usize));
+            for (k, (_, y)) in rows.iter().enumerate() {
+                if y[ch.output] > best.0 {
+                    best = (y[ch.output], k);
+                }
+                if y[ch.output] < worst.0 {
+                    worst = (y[ch.output], k);
+                }
+            }
+            let e = &case.stations["wing_root_r"][&ch.component];
+            let tol = 1e-12 * best.0.abs().max(worst.0.abs()).max(1.0);
+            assert!((e.max - best.0).abs() <= tol, "{}: {} vs {}", ch.component, e.max, best.0);
+            assert!((e.min - worst.0).abs() <= tol, "{}: {} vs {}", ch.component, e.min, worst.0);
+            assert!((e.t_max - rows[best.1].0).abs() < 1e-12);
+            assert!((e.t_min - rows[worst.1].0).abs() < 1e-12);
+            for other in &channels {
+                let want = rows[best.1].1[other.output];
+                let got = e.correlated_max[&other.component];
+                assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0));
+            }
+        }
+    }
+    // The wing-root shear follows the load factor: the up gust moves fz one way from its 1 g
+    // value, the down gust the other way.
+    let fz = |c: &gust_family::GustCase| {
+        let e = &c.stations["wing_root_r"]["fz"];
+        (e.max, e.min)
+    };
+    let (up, down) = (fz(&r.cases[0]), fz(&r.cases[1]));
+    let one_g = op.y[channels[2].output];
+    assert!(up.1 < one_g - 1.0 && down.0 > one_g + 1.0, "{up:?} {down:?} {one_g}");
+}

@@ -487,3 +487,100 @@ fn station_extremes_and_correlated_loads_equal_an_independent_run() {
     let one_g = op.y[channels[2].output];
     assert!(up.1 < one_g - 1.0 && down.0 > one_g + 1.0, "{up:?} {down:?} {one_g}");
 }
+
+/// Monte Carlo: the standard deviation of the wing-root shear and of nz in simulated Dryden
+/// turbulence (time domain, the nonlinear model) equals sigma_w A-bar of the frequency-domain
+/// analysis of the linear model, within 4 standard errors of the estimate (batch means).
+#[test]
+fn monte_carlo_sigma_of_a_load_equals_the_frequency_domain_sigma() {
+    use flexair_core::run::{self, SimulationJob, Start, TrimTargets};
+    use flexair_core::turbulence_loads::{Intensity, TurbulenceJob, trim_and_run};
+    let ac = aircraft(STATION_AIRCRAFT);
+    let (sigma, l) = (1.5, 300.0);
+    let env = EnvironmentSpec::default();
+    let job = TurbulenceJob {
+        spectrum: TurbulenceModel::Dryden,
+        scale_length_m: l,
+        intensity: Intensity::Given(sigma),
+        grid: FrequencyGrid {
+            start_hz: 1e-4,
+            stop_hz: 20.0,
+            n: 4000,
+        },
+        ..TurbulenceJob::default()
+    };
+    let targets = TrimTargets::default();
+    let fd = trim_and_run(&ac.model, &env, &targets, &job).unwrap_or_else(|e| panic!("{e}"));
+    let want_fz = sigma * fd.stations["wing_root_r"]["fz"].a_bar;
+    let want_nz = sigma * fd.nz.a_bar;
+    assert!(want_fz > 0.0 && want_nz > 0.0);
+    // The same trim, then a long run in vertical Dryden turbulence of the same intensity and
+    // scale (u and v components off).
+    let op = run::trim_in(&ac.model, &targets, &run::steady_environment(&env).unwrap()).unwrap();
+    let (duration, dt) = (1200.0, 0.01);
+    let sc = scenario::parse_str(
+        "s.toml",
+        &format!(
+            "[environment.turbulence]\nmodel = \"dryden\"\nseed = 7\nintensity_m_s = [0.0, 0.0, {sigma}]\nlength_m = [{l}, {l}, {l}]\nsample_interval_s = 0.002\n"
+        ),
+        Format::Toml,
+    )
+    .unwrap()
+    .spec;
+    let run_job = SimulationJob {
+        scenario: sc,
+        duration: Some(duration),
+        dt: Some(dt),
+        solver: Some("rk4".into()),
+        start: Start::State {
+            x: op.x.clone(),
+            u: Some(op.u.clone()),
+        },
+        ..Default::default()
+    };
+    let channels = gust_family::station_channels(&ac.model);
+    let fz = channels.iter().find(|c| c.component == "fz").unwrap().output;
+    let p = run::prepare(&ac, &run_job).unwrap();
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    p.execute::<flexair_core::Error>(
+        None,
+        &mut |s| {
+            samples.push((s.y[fz], s.y[out::NZ]));
+            Ok(())
+        },
+        None,
+    )
+    .unwrap();
+    // Batch means of the variance (10 batches of 120 s, each far longer than the correlation
+    // time L / V = 2.5 s); the mean is the trim value (a zero-mean disturbance).
+    let batches = 10;
+    let per = samples.len() / batches;
+    for (k, (want, what)) in [(want_fz, "fz"), (want_nz, "nz")].into_iter().enumerate() {
+        let base = if k == 0 { op.y[fz] } else { op.y[out::NZ] };
+        let vars: Vec<f64> = (0..batches)
+            .map(|b| {
+                let s = &samples[b * per..(b + 1) * per];
+                s.iter()
+                    .map(|v| {
+                        let x = if k == 0 { v.0 } else { v.1 } - base;
+                        x * x
+                    })
+                    .sum::<f64>()
+                    / per as f64
+            })
+            .collect();
+        let mean = vars.iter().sum::<f64>() / batches as f64;
+        let se = (vars.iter().map(|v| (v - mean).powi(2)).sum::<f64>()
+            / (batches * (batches - 1)) as f64)
+            .sqrt();
+        let got = mean.sqrt();
+        // The standard error of sigma is se / (2 sigma).
+        let se_sigma = se / (2.0 * got);
+        eprintln!(
+            "{what}: Monte Carlo sigma {got:.5e} +- {se_sigma:.2e}, frequency domain {want:.5e} (ratio {:.4})",
+            got / want
+        );
+        assert!((got - want).abs() < 4.0 * se_sigma + 0.01 * want, "{what}: {got} vs {want}");
+        assert!(se_sigma < 0.05 * want, "{what}: the estimate is too noisy to test ({se_sigma})");
+    }
+}

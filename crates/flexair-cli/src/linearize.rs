@@ -49,6 +49,12 @@ pub fn to_json(
         "B": rows(&lin.b, n, m),
         "C": rows(&lin.c, p, n),
         "D": rows(&lin.d, p, m),
+        "disturbance_names": lin.disturbances.names(),
+        "disturbance_units": lin.disturbances.units(),
+        "B_w": rows(&lin.b_w, n, lin.n_w()),
+        "D_w": rows(&lin.d_w, p, lin.n_w()),
+        "disturbance_x_m": lin.disturbance_x_m,
+        "disturbance_delay_s": lin.disturbance_delay_s,
         "x0": lin.x0,
         "u0": lin.u0,
         "y0": lin.y0,
@@ -78,14 +84,23 @@ fn matlab(lin: &LinearModel) -> String {
     };
     let (n, m, p) = (lin.n(), lin.m(), lin.p());
     format!(
-        "% flexair linear model (SI units; angles in rad)\n{}{}{}{}{}{}{}",
+        "% flexair linear model (SI units; angles in rad)\n{}{}{}{}{}{}{}{}{}{}{}",
         mat("A", &lin.a, n, n),
         mat("B", &lin.b, n, m),
         mat("C", &lin.c, p, n),
         mat("D", &lin.d, p, m),
+        mat("Bw", &lin.b_w, n, lin.n_w()),
+        mat("Dw", &lin.d_w, p, lin.n_w()),
+        mat(
+            "disturbance_delay_s",
+            &lin.disturbance_delay_s,
+            1,
+            lin.n_w()
+        ),
         names("state", &lin.states),
         names("input", &lin.inputs),
         names("output", &lin.outputs),
+        names("disturbance", &lin.disturbances),
     )
 }
 

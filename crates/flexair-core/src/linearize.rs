@@ -63,6 +63,25 @@ pub struct LinearModel {
     pub c: Vec<f64>,
     /// Row-major p x m.
     pub d: Vec<f64>,
+    /// Disturbance input names and units (`Model::disturbances`: gust velocities at the zones
+    /// without their delays; roles in `layout.disturbances`). The serde form of a linear
+    /// model (stored results) leaves the disturbance part out; the faces write it.
+    #[serde(skip)]
+    pub disturbances: Signals,
+    /// Row-major n x n_w: d f / d w.
+    #[serde(skip)]
+    pub b_w: Vec<f64>,
+    /// Row-major p x n_w: d h / d w.
+    #[serde(skip)]
+    pub d_w: Vec<f64>,
+    /// Body x offset (m) of every disturbance's zone from the reference x of the delays (the
+    /// CG): column j of the disturbance part acts with the delay tau_j = -x_j / V, i.e. a
+    /// frequency-domain analysis multiplies it by exp(-i omega tau_j).
+    #[serde(skip)]
+    pub disturbance_x_m: Vec<f64>,
+    /// The delays tau_j = -x_j / V0 (s) at the operating airspeed V0.
+    #[serde(skip)]
+    pub disturbance_delay_s: Vec<f64>,
     /// Operating point in linear coordinates.
     pub x0: Vec<f64>,
     /// Operating inputs.
@@ -83,6 +102,10 @@ impl LinearModel {
     /// Number of outputs.
     pub fn p(&self) -> usize {
         self.outputs.len()
+    }
+    /// Number of disturbance inputs.
+    pub fn n_w(&self) -> usize {
+        self.disturbances.len()
     }
 }
 
@@ -295,7 +318,46 @@ fn linearize_steady(eval: &mut Evaluator, x0: &[f64], u0: &[f64]) -> Result<Line
     };
     let (a, c) = split(&jx, n);
     let (b, d) = split(&ju, m);
+    // The disturbance inputs w (held at zero): B_w = df/dw, D_w = dh/dw.
+    let nw = model.n_disturbances();
+    let w0 = vec![0.0; nw];
+    let mut fw = |w: &[f64], out: &mut [f64]| {
+        eval.disturbances.copy_from_slice(w);
+        eval.eval(0.0, &xf0, u0, &mut dxf2, Some(&mut y2), None);
+        lc.derivative(&xl0, &dxf2, &mut dxl);
+        out[..n].copy_from_slice(&dxl);
+        out[n..].copy_from_slice(&y2);
+    };
+    let mut jw = vec![0.0; rows * nw];
+    let mut work_w = vec![0.0; nw + 4 * rows];
+    let ones_w = vec![1.0; nw];
+    if n > LARGE {
+        central_jacobian(
+            &mut fw,
+            &w0,
+            &ones_w,
+            f64::EPSILON.cbrt(),
+            rows,
+            &mut jw,
+            &mut work_w,
+        );
+    } else {
+        richardson_jacobian(&mut fw, &w0, &ones_w, 1e-3, rows, &mut jw, &mut work_w);
+    }
+    eval.disturbances.fill(0.0);
+    let (b_w, d_w) = split(&jw, nw);
+    let disturbance_x_m: Vec<f64> = (0..nw).map(|i| model.disturbance_x(i)).collect();
+    let v0 = y0[n + crate::model::out::AIRSPEED];
+    let disturbance_delay_s = disturbance_x_m
+        .iter()
+        .map(|&x| crate::model::Zones::delay(x, v0))
+        .collect();
     Ok(LinearModel {
+        disturbances: model.disturbances.clone(),
+        b_w,
+        d_w,
+        disturbance_x_m,
+        disturbance_delay_s,
         states,
         layout: lc.layout(),
         inputs: model.inputs.clone(),

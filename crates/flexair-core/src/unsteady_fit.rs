@@ -27,7 +27,8 @@ pub struct NodeFitReport {
     pub rms_rel: f64,
 }
 
-/// GAF columns of rigid-motion inputs.
+/// GAF columns of rigid-motion inputs (the gust columns `gust_w.Z`, `gust_v.Z` are treated
+/// alike: no A1/A2, their rates are not inputs).
 const RIGID_COLUMNS: [&str; 5] = ["alpha", "beta", "p_nd", "q_nd", "r_nd"];
 
 /// Fit error of `eval` against `data` ([`flexair_aero::rfa::fit_report`]).
@@ -118,7 +119,11 @@ pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Err
                 .inputs
                 .iter()
                 .enumerate()
-                .filter(|(_, n)| RIGID_COLUMNS.contains(&n.as_str()))
+                .filter(|(_, n)| {
+                    RIGID_COLUMNS.contains(&n.as_str())
+                        || n.starts_with("gust_w.")
+                        || n.starts_with("gust_v.")
+                })
                 .map(|(c, _)| c)
                 .collect();
             for (i, d) in data.iter().enumerate() {

@@ -185,6 +185,44 @@ impl PyLinearModel {
             array2(py, self.lin.d.clone(), self.lin.p(), self.lin.m())
         })
     }
+    /// Disturbance input matrix d(dx)/dw, shape (n, n_w): the gust velocities at the zones
+    /// without their delays (`disturbance_names`, m/s).
+    #[getter(B_w)]
+    fn b_w<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        guard(py, || {
+            array2(py, self.lin.b_w.clone(), self.lin.n(), self.lin.n_w())
+        })
+    }
+    /// Disturbance feedthrough dy/dw, shape (p, n_w).
+    #[getter(D_w)]
+    fn d_w<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        guard(py, || {
+            array2(py, self.lin.d_w.clone(), self.lin.p(), self.lin.n_w())
+        })
+    }
+    /// Disturbance input names (`gust_u`, `gust_v.ZONE`, `gust_w.ZONE`; without zones
+    /// `gust_u`, `gust_v`, `gust_w` at the CG).
+    #[getter]
+    fn disturbance_names(&self) -> Vec<String> {
+        self.lin.disturbances.names()
+    }
+    /// Disturbance input units.
+    #[getter]
+    fn disturbance_units(&self) -> Vec<String> {
+        self.lin.disturbances.units()
+    }
+    /// Body x (m, forward) of every disturbance's zone relative to the CG, the reference x of
+    /// the penetration delays.
+    #[getter]
+    fn disturbance_x_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.lin.disturbance_x_m)
+    }
+    /// Penetration delay -x / V0 (s) of every disturbance column at the operating airspeed:
+    /// a frequency response multiplies column j by exp(-i omega delay_j).
+    #[getter]
+    fn disturbance_delay_s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.lin.disturbance_delay_s)
+    }
     /// Operating point in the linear model's state coordinates.
     #[getter]
     fn x0<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {

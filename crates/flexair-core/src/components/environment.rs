@@ -13,6 +13,7 @@
 
 use crate::atmosphere::{AtmosphereModel, G0};
 use crate::components::wind::{WindField, WindScratch};
+use crate::components::zones::Zones;
 use crate::dynamics::kinematics::dcm_from_quat;
 use crate::dynamics::state::{AirData, EvalState};
 use crate::model::{Reference, StateBlocks, var};
@@ -77,6 +78,8 @@ impl Environment {
         t: f64,
         blocks: &StateBlocks,
         reference: &Reference,
+        zones: &Zones,
+        d: &[f64],
         x: &[f64],
         st: &mut EvalState,
         scratch: &mut WindScratch,
@@ -95,14 +98,20 @@ impl Environment {
         let h = -x[b.pos_n.start + 2];
         let atm = self.atmosphere.at_geometric(h);
         let g_b = c_bn * Vector3::new(0.0, 0.0, self.gravity);
+        let pos = Vector3::new(x[b.pos_n.start], x[b.pos_n.start + 1], -h);
         let wind_n = match &self.field {
             None => self.wind_n,
-            Some(f) => {
-                let pos = Vector3::new(x[b.pos_n.start], x[b.pos_n.start + 1], -h);
-                self.wind_n + f.at(t, &pos, &self.wind_n, scratch)
-            }
+            Some(f) => self.wind_n + f.at(t, &pos, &self.wind_n, scratch),
         };
-        let v_air = vel - c_bn * wind_n;
+        let d_cg = Vector3::new(d[0], d[1], d[2]);
+        let v_air = if zones.any() {
+            // The field's lateral and vertical components act through the zones (module docs
+            // of `components::zones`); its body-x component and gust_u at the CG.
+            let field_b = c_bn * (wind_n - self.wind_n);
+            vel - c_bn * self.wind_n - Vector3::new(field_b.x + d[0], 0.0, 0.0)
+        } else {
+            vel - c_bn * wind_n - d_cg
+        };
         let vt = v_air.norm();
         let (alpha, beta) = if vt > 1e-9 {
             (
@@ -142,6 +151,45 @@ impl Environment {
             beta,
             qbar,
         };
+        if zones.any() {
+            self.zone_winds(t, zones, d, &pos, &(c_nb * vel), vt, &c_bn, st, scratch);
+        } else if let Some(w) = st.zone_gust_b.first_mut() {
+            *w = c_bn * (wind_n - self.wind_n) + d_cg;
+        }
+    }
+
+    /// The local gusts of the zones and the sensors (body axes) into `st.zone_gust_b` and
+    /// `st.sensor_gust_b` (`components::zones`): the field at each point's delay plus the
+    /// disturbance inputs.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn zone_winds(
+        &self,
+        t: f64,
+        zones: &Zones,
+        d: &[f64],
+        pos_n: &Vector3<f64>,
+        vel_n: &Vector3<f64>,
+        vt: f64,
+        c_bn: &nalgebra::Matrix3<f64>,
+        st: &mut EvalState,
+        scratch: &mut WindScratch,
+    ) {
+        let sample = |x: f64, scratch: &mut WindScratch| match &self.field {
+            None => Vector3::zeros(),
+            Some(f) => {
+                let tau = Zones::delay(x, vt);
+                c_bn * f.at(t - tau, &(pos_n - vel_n * tau), &self.wind_n, scratch)
+            }
+        };
+        for (z, zone) in zones.zones.iter().enumerate() {
+            let w = sample(zone.position_b.x, scratch);
+            st.zone_gust_b[z] = Vector3::new(w.x, w.y + d[1 + 2 * z], w.z + d[2 + 2 * z]);
+        }
+        for (s, (&xs, &z)) in zones.sensor_x.iter().zip(&zones.sensor_zone).enumerate() {
+            let w = sample(xs, scratch);
+            st.sensor_gust_b[s] = Vector3::new(0.0, w.y + d[1 + 2 * z], w.z + d[2 + 2 * z]);
+        }
     }
 
     /// Altitude and Mach number at the state `x` in the constant wind (for equilibria of

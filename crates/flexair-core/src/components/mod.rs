@@ -36,6 +36,7 @@ pub mod propulsion;
 pub mod sensors;
 pub mod structure;
 pub mod wind;
+pub mod zones;
 
 use crate::dynamics::kinematics::PointState;
 use crate::dynamics::loads::Loads;

@@ -52,10 +52,20 @@ pub struct Sensors {
     pub sensors: Vec<Sensor>,
 }
 
-/// The local air velocity C_lb (v_air + Omega x r + d') of a point.
+/// The local air velocity C_lb (v_air + Omega x r + d' - w_s) of sensor `s`'s point, w_s its
+/// local gust with zones (`components::zones`; without zones the CG's wind is in v_air).
 #[inline]
-fn local_air(st: &EvalState, p: &PointState, c_lb: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
-    c_lb * (st.air.v_air_b + st.rigid.omega_b.cross(&p.r) + p.d_dot)
+fn local_air(
+    st: &EvalState,
+    s: usize,
+    p: &PointState,
+    c_lb: &nalgebra::Matrix3<f64>,
+) -> Vector3<f64> {
+    let v = st.air.v_air_b + st.rigid.omega_b.cross(&p.r) + p.d_dot;
+    match st.sensor_gust_b.get(s) {
+        Some(w) => c_lb * (v - w),
+        None => c_lb * v,
+    }
 }
 
 /// Channel `c` of a vane (alpha, beta) or a pitot (airspeed, qbar) from the local air velocity.
@@ -86,9 +96,12 @@ impl Sensors {
         let c_lb = p.c_lb(&model.structure.points[se.point].c_fix);
         match se.kind {
             SensorKind::RateGyro => (c_lb * (st.rigid.omega_b + p.theta_dot))[channel],
-            SensorKind::Vane | SensorKind::Pitot => {
-                air_channel(se.kind, channel, &local_air(st, p, &c_lb), st.air.density)
-            }
+            SensorKind::Vane | SensorKind::Pitot => air_channel(
+                se.kind,
+                channel,
+                &local_air(st, sensor, p, &c_lb),
+                st.air.density,
+            ),
             SensorKind::Accelerometer => 0.0,
         }
     }
@@ -96,7 +109,7 @@ impl Sensors {
     /// All sensor outputs into `y` (the output points updated with accelerations).
     pub fn outputs(&self, model: &Model, st: &EvalState, y: &mut [f64]) {
         let r = &st.rigid;
-        for se in &self.sensors {
+        for (s, se) in self.sensors.iter().enumerate() {
             let p = &st.points.points[se.point];
             let c_lb = p.c_lb(&model.structure.points[se.point].c_fix);
             let o = se.output;
@@ -111,7 +124,7 @@ impl Sensors {
                     y[o..o + 3].copy_from_slice(w.as_slice());
                 }
                 SensorKind::Vane | SensorKind::Pitot => {
-                    let v = local_air(st, p, &c_lb);
+                    let v = local_air(st, s, p, &c_lb);
                     y[o] = air_channel(se.kind, 0, &v, st.air.density);
                     y[o + 1] = air_channel(se.kind, 1, &v, st.air.density);
                 }

@@ -40,6 +40,10 @@ pub struct Evaluator {
     model: Arc<Model>,
     /// Environment (atmosphere, gravity, wind).
     pub env: Environment,
+    /// The disturbance inputs w (`Model::disturbances`: gust velocities at the zones, body
+    /// axes, m/s, without their delays), held like the inputs and added to the wind field's
+    /// (`components::zones`); zero unless set (linearization sets them to find B_w, D_w).
+    pub disturbances: Vec<f64>,
     w: Work,
     /// Evaluations with the flight condition outside the aerodynamic data (the nearest data
     /// are used).
@@ -108,6 +112,9 @@ impl Evaluator {
             thrust_ratio: vec![0.0; model.propulsion.engines.len()],
             u_eff: vec![0.0; model.n_inputs()],
             points: PointKinematics::new(model.structure.points.len(), &needs, &output_points),
+            zone_gust_b: vec![Vector3::zeros(); model.zones.n_forces()],
+            zone_force_b: vec![Vector3::zeros(); model.zones.n_forces()],
+            sensor_gust_b: vec![Vector3::zeros(); model.zones.sensor_x.len()],
             ..Default::default()
         };
         let sources = 2 + model
@@ -117,6 +124,7 @@ impl Evaluator {
             .count();
         Self {
             env: Environment::default(),
+            disturbances: vec![0.0; model.zones.n_disturbances()],
             w: Work {
                 st,
                 loads: Loads::new(sources, nk),
@@ -285,7 +293,17 @@ impl Evaluator {
         y: Option<&mut [f64]>,
         loads: Option<&mut [f64]>,
     ) {
-        let (outside, iterations) = self.w.eval(&self.model, &self.env, t, x, u, dx, y, loads);
+        let (outside, iterations) = self.w.eval(
+            &self.model,
+            &self.env,
+            &self.disturbances,
+            t,
+            x,
+            u,
+            dx,
+            y,
+            loads,
+        );
         self.outside_grid_evaluations += u64::from(outside);
         self.last_residual_iterations = iterations;
     }
@@ -311,6 +329,7 @@ impl Work {
         &mut self,
         model: &Model,
         env: &Environment,
+        d: &[f64],
         t: f64,
         x: &[f64],
         u: &[f64],
@@ -323,6 +342,8 @@ impl Work {
             t,
             &model.layout.blocks,
             &model.reference,
+            &model.zones,
+            d,
             x,
             st,
             &mut self.wind,
@@ -334,6 +355,9 @@ impl Work {
         let outside = model
             .aero
             .begin(st, aero, &mut self.loads.sources[Loads::AERO]);
+        model
+            .zones
+            .rigid_loads(st, &model.reference, &mut self.loads.sources[Loads::AERO]);
         model.structure.modal_state(x, st);
         let residualized = !model.structure.residualized.is_empty();
         let iterations = if residualized {

@@ -79,4 +79,17 @@ pub struct EvalState {
     pub u_eff: Vec<f64>,
     /// Kinematics of the points in use.
     pub points: PointKinematics,
+    /// The local gust velocity (air velocity of the wind field plus the disturbance inputs,
+    /// body axes, m/s) at every aerodynamic zone, at its penetration delay; without zones one
+    /// entry, the field at the CG (`components::zones`).
+    pub zone_gust_b: Vec<Vector3<f64>>,
+    /// The aerodynamic force of every zone (body axes, N; model order, after the rigid
+    /// build-up of the evaluation), acting at `Model::zone_position_b`: with zones their gust
+    /// forces (the rest of the aerodynamic load acts at the aerodynamic reference point and
+    /// through the GAF rows); without zones one entry, the whole build-up force at the
+    /// aerodynamic reference point (`components::zones`).
+    pub zone_force_b: Vec<Vector3<f64>>,
+    /// The local gust at every sensor (body axes, m/s), sampled at its own delay; empty
+    /// without zones (the sensors see the CG's wind through the air data).
+    pub sensor_gust_b: Vec<Vector3<f64>>,
 }

@@ -204,6 +204,47 @@ pub enum InputRole {
     },
 }
 
+/// The kind of an input: a control (held, or set by trim and the input schedules) or a
+/// disturbance (driven by the wind field in a simulation, held at zero by trim, a separate
+/// B_w, D_w block in linear models).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputKind {
+    /// A control input (`Model::inputs`, the input vector u).
+    Control,
+    /// A disturbance input (`Model::disturbances`, the vector w).
+    Disturbance,
+}
+
+impl InputRole {
+    /// Every input of the input vector u is a control.
+    pub fn kind(&self) -> InputKind {
+        InputKind::Control
+    }
+}
+
+/// What a disturbance input is: a gust velocity component (body axes, m/s) at a zone, without
+/// its penetration delay (`components::zones`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum DisturbanceRole {
+    /// Gust velocity component `axis` (0 u, 1 v, 2 w; body axes, the air's velocity) at zone
+    /// `zone` (None: at the CG, the implicit zone of a model without zones, or `gust_u`).
+    Gust {
+        /// Zone index, None at the CG.
+        zone: Option<usize>,
+        /// Body axis.
+        axis: usize,
+    },
+}
+
+impl DisturbanceRole {
+    /// A disturbance.
+    pub fn kind(&self) -> InputKind {
+        InputKind::Disturbance
+    }
+}
+
 /// Where an output comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -281,6 +322,10 @@ pub struct Layout {
     pub output_blocks: OutputBlocks,
     /// Role of every output, in output order.
     pub outputs: Vec<OutputRole>,
+    /// Role of every disturbance input, in order (`Model::disturbances`). Not serialized: the
+    /// stored form of a layout (linear models, flutter results) holds the control inputs'.
+    #[serde(default, skip_serializing)]
+    pub disturbances: Vec<DisturbanceRole>,
 }
 
 impl Layout {

@@ -10,7 +10,8 @@ pub mod layout;
 
 pub use build::{build, build_with};
 pub use layout::{
-    InputRole, Layout, OutputBlocks, OutputRole, Signal, Signals, StateBlocks, StateRole,
+    DisturbanceRole, InputKind, InputRole, Layout, OutputBlocks, OutputRole, Signal, Signals,
+    StateBlocks, StateRole,
 };
 
 pub use crate::components::Installed;
@@ -21,6 +22,7 @@ pub use crate::components::control_laws::{ControlLaw, ControlLaws, FeedbackSigna
 pub use crate::components::propulsion::{Engine, Propulsion};
 pub use crate::components::sensors::{Sensor, Sensors};
 pub use crate::components::structure::{Mode, ModeRole, Point, Structure};
+pub use crate::components::zones::{Zone, Zones};
 pub use crate::spec::{ForceAxes, SensorKind, Symmetry};
 
 use nalgebra::{Matrix3, Vector3};
@@ -120,8 +122,13 @@ pub struct Model {
     pub initial: InitialCondition,
     /// State names and units.
     pub states: Signals,
-    /// Input names and units.
+    /// Input names and units (the control inputs u).
     pub inputs: Signals,
+    /// Disturbance input names and units (the vector w: gust velocities per zone,
+    /// `components::zones`; roles in `layout.disturbances`).
+    pub disturbances: Signals,
+    /// Aerodynamic zones (gust penetration).
+    pub zones: Zones,
     /// Output names and units.
     pub outputs: Signals,
     /// Load names and units (the `/loads` log topic).
@@ -147,6 +154,36 @@ impl Model {
     /// Number of outputs.
     pub fn n_outputs(&self) -> usize {
         self.outputs.len()
+    }
+    /// Number of disturbance inputs.
+    pub fn n_disturbances(&self) -> usize {
+        self.disturbances.len()
+    }
+    /// Names of the zones whose forces `EvalState::zone_force_b` holds, in its order (the
+    /// implicit zone of a model without zones is `aircraft`).
+    pub fn zone_names(&self) -> Vec<&str> {
+        if self.zones.any() {
+            self.zones.zones.iter().map(|z| z.name.as_str()).collect()
+        } else {
+            vec!["aircraft"]
+        }
+    }
+    /// Application point (body axes from the CG, m) of every entry of
+    /// `EvalState::zone_force_b` (the aerodynamic reference point without zones).
+    pub fn zone_position_b(&self, z: usize) -> Vector3<f64> {
+        if self.zones.any() {
+            self.zones.zones[z].position_b
+        } else {
+            self.reference.arp
+        }
+    }
+    /// Body x offset (m) of the point where disturbance `i` acts, relative to the reference
+    /// x of the penetration delays (the CG): its delay is -x / V. 0 at the CG.
+    pub fn disturbance_x(&self, i: usize) -> f64 {
+        match self.layout.disturbances[i] {
+            DisturbanceRole::Gust { zone: Some(z), .. } => self.zones.zones[z].position_b.x,
+            DisturbanceRole::Gust { zone: None, .. } => 0.0,
+        }
     }
     /// The GAF of a [`BuildUpGaf`] aerodynamic model, if any.
     pub fn gaf(&self) -> Option<&Gaf> {

@@ -376,6 +376,31 @@ pub struct AeroSpec {
     /// Yawing moment coefficient (body axes, about the aero reference point; span).
     #[serde(default, rename = "Cn")]
     pub cyaw: Vec<TermSpec>,
+    /// Aerodynamic zones along the airframe (gust penetration; docs/aircraft-format.md,
+    /// *Aerodynamic zones*). Without zones the wind field acts at the CG.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub zones: Vec<ZoneSpec>,
+}
+
+/// One aerodynamic zone: where its aerodynamic centre is and how its local gust angles of
+/// attack and sideslip change the rigid loads (the gust increments of the build-up; the rest
+/// of the build-up is unchanged).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ZoneSpec {
+    /// Zone name (unique; the GAF gust columns `gust_w.NAME`, `gust_v.NAME` name it).
+    pub name: String,
+    /// The zone's aerodynamic centre in the file frame (m), where its wind is sampled and its
+    /// gust force acts.
+    pub position_m: [f64; 3],
+    /// The zone's share of the lift-curve slope dCL/dalpha (1/rad, referred to the reference
+    /// area): its lift increment is qbar S cl_alpha alpha_g. Default 0.
+    #[serde(default)]
+    pub cl_alpha: f64,
+    /// The zone's share of the side-force slope dCY/dbeta (1/rad, referred to the reference
+    /// area): its side-force increment is qbar S cy_beta beta_g. Default 0.
+    #[serde(default)]
+    pub cy_beta: f64,
 }
 
 /// One term of a coefficient: (constant or table) times the product of its factors.

@@ -133,7 +133,8 @@ class OperatingPoint:
         """The dict `flexair trim --json` prints."""
 
 class LinearModel:
-    """dx = A x + B u, y = C x + D u about an operating point, with names, units and modes."""
+    """dx = A x + B u + B_w w, y = C x + D u + D_w w about an operating point, with names,
+    units and modes (w: the disturbance inputs, held at zero by trim)."""
 
     @property
     def A(self) -> FloatArray: ...
@@ -143,6 +144,26 @@ class LinearModel:
     def C(self) -> FloatArray: ...
     @property
     def D(self) -> FloatArray: ...
+    @property
+    def B_w(self) -> FloatArray:
+        """d(dx)/dw, shape (n, n_w): the disturbance inputs (gust velocities at the zones, m/s)."""
+        ...
+    @property
+    def D_w(self) -> FloatArray:
+        """dy/dw, shape (p, n_w)."""
+        ...
+    @property
+    def disturbance_names(self) -> list[str]: ...
+    @property
+    def disturbance_units(self) -> list[str]: ...
+    @property
+    def disturbance_x_m(self) -> FloatArray:
+        """Body x (m) of each disturbance's zone relative to the CG (the delays' reference)."""
+        ...
+    @property
+    def disturbance_delay_s(self) -> FloatArray:
+        """Penetration delay -x/V0 (s) of each disturbance column."""
+        ...
     @property
     def x0(self) -> FloatArray: ...
     @property

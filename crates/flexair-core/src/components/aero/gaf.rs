@@ -3,7 +3,8 @@
 //! forces* and *Unsteady aerodynamics (RFA lag states)*).
 //!
 //! Inputs xi (columns): alpha, beta, p b/V, q b/V, r b/V, surface deflections, modal
-//! displacements; their rates xi' (surface rates, modal rates; the rigid-motion columns take
+//! displacements, the zones' local gust angles alpha_g = -w_g,z / V and beta_g = -w_g,y / V
+//! (`components::zones`; no rates, like the rigid-motion columns); their rates xi' (surface rates, modal rates; the rigid-motion columns take
 //! none) and accelerations xi'' (surfaces). At each Mach node (weight w, linear in Mach,
 //! clamped at the ends) the rows (body forces fx..fz, moments mx..mz about the CG, modal
 //! generalized forces) are
@@ -56,6 +57,10 @@ pub enum GafCol {
     Surface(usize),
     /// Kept mode k (eta).
     Mode(usize),
+    /// Local vertical gust angle alpha_g = -w_g,z / V of zone z (`gust_w.Z`, rad).
+    GustW(usize),
+    /// Local lateral gust angle beta_g = -w_g,y / V of zone z (`gust_v.Z`, rad).
+    GustV(usize),
 }
 
 /// Lag realisation shared by all flight-condition nodes.
@@ -368,6 +373,15 @@ impl Gaf {
                     xs[col] = match kind {
                         GafCol::Alpha => st.vars[var::ALPHA],
                         GafCol::Beta => st.vars[var::BETA],
+                        GafCol::GustW(z) | GafCol::GustV(z) => {
+                            let w = &st.zone_gust_b[z];
+                            let c = if matches!(kind, GafCol::GustW(_)) {
+                                w.z
+                            } else {
+                                w.y
+                            };
+                            if airspeed > 1e-6 { -c / airspeed } else { 0.0 }
+                        }
                         _ => {
                             let rate = match kind {
                                 GafCol::PNd => omega.x,

@@ -2,9 +2,10 @@
 
 use super::Ctx;
 use super::convert::table;
+use super::convert::to_body_position;
 use super::mass::Body;
 use crate::components::aero::rigid::RigidAero;
-use crate::model::{ForceAxes, var};
+use crate::model::{DisturbanceRole, ForceAxes, Sensors, Signals, Structure, Zone, Zones, var};
 use crate::spec::{AircraftSpec, TermSpec};
 use flexair_aero::buildup::{BuildUp, Coefficient, Term, TermValue};
 
@@ -114,4 +115,90 @@ pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec, body: &Body) -> RigidAero {
         buildup,
         reference: body.reference,
     }
+}
+
+/// `aero.zones`: names unique, positions in body axes from the CG, finite slopes.
+pub(super) fn zones(cx: &mut Ctx, s: &AircraftSpec) -> Zones {
+    let mut taken = std::collections::BTreeMap::new();
+    super::unique(
+        cx,
+        "aero.zones",
+        s.aero.zones.iter().map(|z| z.name.as_str()),
+        &mut taken,
+    );
+    let mut zones = Vec::new();
+    for (i, z) in s.aero.zones.iter().enumerate() {
+        let p = format!("aero.zones[{i}]");
+        if z.position_m.iter().any(|v| !v.is_finite()) {
+            cx.err(
+                format!("{p}.position_m"),
+                format!("expected a finite position, found {:?}", z.position_m),
+            );
+        }
+        for (k, v) in [("cl_alpha", z.cl_alpha), ("cy_beta", z.cy_beta)] {
+            if !v.is_finite() {
+                cx.err(
+                    format!("{p}.{k}"),
+                    format!("expected a finite value, found {v}"),
+                );
+            }
+        }
+        zones.push(Zone {
+            name: z.name.clone(),
+            position_b: to_body_position(s.reference.frame, z.position_m, s.mass.cg_m),
+            cl_alpha: z.cl_alpha,
+            cy_beta: z.cy_beta,
+        });
+    }
+    Zones {
+        zones,
+        ..Default::default()
+    }
+}
+
+/// The sensors' sampling points (with zones): their body x and the zone nearest in x.
+pub(super) fn sensor_points(zones: &mut Zones, sensors: &Sensors, st: &Structure) {
+    if !zones.any() {
+        return;
+    }
+    for se in &sensors.sensors {
+        let x = st.points[se.point].position.x;
+        let nearest = (0..zones.zones.len())
+            .min_by(|&a, &b| {
+                let da = (zones.zones[a].position_b.x - x).abs();
+                let db = (zones.zones[b].position_b.x - x).abs();
+                da.total_cmp(&db)
+            })
+            .unwrap_or(0);
+        zones.sensor_x.push(x);
+        zones.sensor_zone.push(nearest);
+    }
+}
+
+/// The disturbance inputs of `zones` with their roles (`components::zones`).
+pub(super) fn disturbances(zones: &Zones) -> (Signals, Vec<DisturbanceRole>) {
+    let mut sig = Signals::default();
+    let mut roles = Vec::new();
+    if zones.any() {
+        sig.push("gust_u", "m/s");
+        roles.push(DisturbanceRole::Gust {
+            zone: None,
+            axis: 0,
+        });
+        for (z, zone) in zones.zones.iter().enumerate() {
+            for (axis, c) in [(1, "v"), (2, "w")] {
+                sig.push(format!("gust_{c}.{}", zone.name), "m/s");
+                roles.push(DisturbanceRole::Gust {
+                    zone: Some(z),
+                    axis,
+                });
+            }
+        }
+    } else {
+        for (axis, c) in ["u", "v", "w"].iter().enumerate() {
+            sig.push(format!("gust_{c}"), "m/s");
+            roles.push(DisturbanceRole::Gust { zone: None, axis });
+        }
+    }
+    (sig, roles)
 }

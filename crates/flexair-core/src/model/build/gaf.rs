@@ -4,7 +4,7 @@
 
 use super::convert::matrix;
 use super::{Ctx, Layouts};
-use crate::model::{Gaf, GafCol, GafNode, GafRow, Lag, StateRole, Structure};
+use crate::model::{Gaf, GafCol, GafNode, GafRow, Lag, StateRole, Structure, Zones};
 use crate::spec::{GafSpec, RfaKind, RfaModelSpec, SurfaceSpec, UnsteadySpec};
 use flexair_aero::kernel::Dense;
 use std::collections::BTreeSet;
@@ -37,7 +37,15 @@ impl Axes<'_> {
     fn rigid_col(&self, c: usize) -> bool {
         matches!(
             self.cols[c],
-            Some(GafCol::Alpha | GafCol::Beta | GafCol::PNd | GafCol::QNd | GafCol::RNd)
+            Some(
+                GafCol::Alpha
+                    | GafCol::Beta
+                    | GafCol::PNd
+                    | GafCol::QNd
+                    | GafCol::RNd
+                    | GafCol::GustW(_)
+                    | GafCol::GustV(_)
+            )
         )
     }
     fn control_col(&self, c: usize) -> bool {
@@ -62,7 +70,11 @@ impl Axes<'_> {
                 } else if !lag && k > 0 && self.rigid_col(c) {
                     cx.err(
                         format!("{path}[{r}][{c}]"),
-                        format!("rigid-motion input `{}` enters through A0 (and lag terms) only (its rates are inputs p_nd, q_nd, r_nd); expected 0", g.inputs[c]),
+                        if matches!(self.cols[c], Some(GafCol::GustW(_) | GafCol::GustV(_))) {
+                            format!("gust input `{}` enters through A0 (and lag terms) only (the time domain has no gust rates); expected 0", g.inputs[c])
+                        } else {
+                            format!("rigid-motion input `{}` enters through A0 (and lag terms) only (its rates are inputs p_nd, q_nd, r_nd); expected 0", g.inputs[c])
+                        },
                     );
                 }
             }
@@ -97,7 +109,13 @@ impl Axes<'_> {
 }
 
 /// Resolve rows and columns; truncated modes are dropped (None), unknown names are errors.
-fn axes<'a>(cx: &mut Ctx, g: &'a GafSpec, st: &Structure, surfaces: &[&str]) -> Axes<'a> {
+fn axes<'a>(
+    cx: &mut Ctx,
+    g: &'a GafSpec,
+    st: &Structure,
+    surfaces: &[&str],
+    zones: &Zones,
+) -> Axes<'a> {
     let mode_names = st.modes.iter().map(|m| m.name.as_str()).collect::<Vec<_>>();
     let truncated = &st.truncated;
     let mut rows: Vec<Option<GafRow>> = Vec::new();
@@ -139,6 +157,30 @@ fn axes<'a>(cx: &mut Ctx, g: &'a GafSpec, st: &Structure, surfaces: &[&str]) -> 
             "p_nd" => Some(GafCol::PNd),
             "q_nd" => Some(GafCol::QNd),
             "r_nd" => Some(GafCol::RNd),
+            n if n.starts_with("gust_w.") || n.starts_with("gust_v.") => {
+                let zone = &n[7..];
+                match zones.zones.iter().position(|z| z.name == zone) {
+                    Some(z) if n.starts_with("gust_w.") => Some(GafCol::GustW(z)),
+                    Some(z) => Some(GafCol::GustV(z)),
+                    None => {
+                        let names: Vec<&str> =
+                            zones.zones.iter().map(|z| z.name.as_str()).collect();
+                        let known = if names.is_empty() {
+                            "the aircraft declares no zones ([[aero.zones]]; without zones the gust enters through `alpha` and `beta`)".to_string()
+                        } else {
+                            format!(
+                                "expected one of the zones of aero.zones: {}",
+                                names.join(", ")
+                            )
+                        };
+                        cx.err(
+                            format!("gaf.inputs[{i}]"),
+                            format!("gust column `{n}` names an unknown zone `{zone}`; {known}"),
+                        );
+                        None
+                    }
+                }
+            }
             n => {
                 if let Some(k) = surfaces.iter().position(|s| *s == n) {
                     Some(GafCol::Surface(k))
@@ -571,12 +613,13 @@ pub(super) fn build(
     g: &GafSpec,
     st: &Structure,
     surfaces: &[SurfaceSpec],
+    zones: &Zones,
     lay: &mut Layouts,
     notes: &mut Vec<String>,
 ) -> Option<Gaf> {
     cx.positive("gaf.reference_semichord_m", g.reference_semichord_m);
     let surface_names: Vec<&str> = surfaces.iter().map(|x| x.name.as_str()).collect();
-    let ax = axes(cx, g, st, &surface_names);
+    let ax = axes(cx, g, st, &surface_names, zones);
     let (nr, nc) = (ax.nr(), ax.nc());
     if let Some(u) = &g.unsteady {
         check_tabulated(cx, u, nr, nc);

@@ -147,16 +147,19 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
     let actuators = effectors::surfaces(cx, s, &st, &mut lay);
     let propulsion = effectors::engines(cx, s, &st, &mut lay);
     let rigid = aero::build(cx, s, &body);
+    let mut zones = aero::zones(cx, s);
     let mut notes = Vec::new();
     let gaf = s
         .gaf
         .as_ref()
-        .and_then(|g| gaf::build(cx, g, &st, &s.surfaces, &mut lay, &mut notes));
+        .and_then(|g| gaf::build(cx, g, &st, &s.surfaces, &zones, &mut lay, &mut notes));
     lay.blocks.lags = match &gaf {
         Some(g) => g.lag_start..g.lag_start + g.n_lag_states,
         None => lay.states.len()..lay.states.len(),
     };
     let sensors = sensors::build(cx, s, &st, &actuators, &propulsion, &mut lay);
+    aero::sensor_points(&mut zones, &sensors, &st);
+    let (disturbances, disturbance_roles) = aero::disturbances(&zones);
     let control_laws = laws::build(cx, s, &actuators, &propulsion, &sensors, &mut lay);
     let components = components::build(cx, s, registry, &st, &mut lay);
     sensors::environment_outputs(&mut lay);
@@ -179,6 +182,8 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
         initial,
         states: lay.states,
         inputs: lay.inputs,
+        disturbances,
+        zones,
         outputs: lay.outputs,
         loads,
         input_limits: lay.input_limits,
@@ -188,6 +193,7 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
             inputs: lay.input_roles,
             output_blocks: lay.output_blocks,
             outputs: lay.output_roles,
+            disturbances: disturbance_roles,
         },
         notes,
     })

@@ -62,6 +62,59 @@ pub fn tabulated(t: &TabulatedGafSpec, path: &str) -> Result<TabulatedGaf, Error
     TabulatedGaf::from_parts(t.k.clone(), &re, &im).map_err(aero_err(path.to_string()))
 }
 
+/// The Roger entry (r, c) fitted with A1 = A2 = 0 (a gust column): least squares over the
+/// tabulated k (weighted as the fit) of A0 + sum_l A_l ik / (ik + beta_l) = Q_rc(ik), with
+/// A0 = Re Q(0) when the fit is exact at zero.
+fn refit_without_rates(
+    d: &TabulatedGaf,
+    opts: &RogerFitOptions,
+    roots: &[f64],
+    r: usize,
+    c: usize,
+    a: &mut [Mat<f64>],
+) {
+    let nl = roots.len();
+    let fixed_a0 = opts.exact_at_zero && d.k.first() == Some(&0.0);
+    let a0 = if fixed_a0 { d.q[0][(r, c)].re } else { 0.0 };
+    let nu = nl + usize::from(!fixed_a0);
+    let mut ata = vec![0.0; nu * nu];
+    let mut atb = vec![0.0; nu];
+    for (m, &k) in d.k.iter().enumerate() {
+        let w = opts.weights.as_ref().map_or(1.0, |w| w[m]);
+        let q = d.q[m][(r, c)];
+        // Two real equations: the real and imaginary parts.
+        let mut re_row = vec![0.0; nu];
+        let mut im_row = vec![0.0; nu];
+        let off = usize::from(!fixed_a0);
+        if !fixed_a0 {
+            re_row[0] = 1.0;
+        }
+        for (l, beta) in roots.iter().enumerate() {
+            let den = beta * beta + k * k;
+            re_row[off + l] = k * k / den;
+            im_row[off + l] = k * beta / den;
+        }
+        for (row, rhs) in [(&re_row, q.re - a0), (&im_row, q.im)] {
+            for i in 0..nu {
+                atb[i] += w * row[i] * rhs;
+                for j in 0..nu {
+                    ata[i * nu + j] += w * row[i] * row[j];
+                }
+            }
+        }
+    }
+    if !crate::small_linalg::solve_in_place(&mut ata, nu, &mut atb) {
+        return;
+    }
+    let off = usize::from(!fixed_a0);
+    a[0][(r, c)] = if fixed_a0 { a0 } else { atb[0] };
+    a[1][(r, c)] = 0.0;
+    a[2][(r, c)] = 0.0;
+    for l in 0..nl {
+        a[3 + l][(r, c)] = atb[off + l];
+    }
+}
+
 /// Fit every tabulated node of `gaf.unsteady`; returns the models (to be stored in
 /// `gaf.unsteady.models`) and the error report per node.
 pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Error> {
@@ -140,6 +193,16 @@ pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Err
                         for r in 0..nr {
                             a[1][(r, c)] = 0.0;
                             a[2][(r, c)] = 0.0;
+                        }
+                    }
+                    // Gust columns are fitted again without A1, A2 (a zeroed A1 of a Sears
+                    // column is no fit); the rigid-motion columns keep the zeroed fit.
+                    for &c in rigid.iter().filter(|&&c| {
+                        let n = gaf.inputs[c].as_str();
+                        n.starts_with("gust_w.") || n.starts_with("gust_v.")
+                    }) {
+                        for r in 0..nr {
+                            refit_without_rates(d, &opts, &roots, r, c, &mut a);
                         }
                     }
                     let model = flexair_aero::rfa::RogerModel::new(roots.clone(), a.clone())

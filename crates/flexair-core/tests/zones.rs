@@ -523,3 +523,189 @@ fn bad_zones_and_gust_columns_are_located_errors() {
     let e = load_error(&rigid_row);
     assert!(e.contains("gaf.quasi_steady.a0[1][0]"), "{e}");
 }
+
+/// Complex product and the Sears function referred to the leading edge (the gust's phase at
+/// the zone's leading edge), S_LE(k) = [C(k) (J0(k) - i J1(k)) + i J1(k)] e^{-ik}, from the
+/// Theodorsen function C and the Bessel functions J0, J1 (Sears 1941, J. Aero. Sci. 8(3); the
+/// midchord form times the delay of half a chord, k = omega b / V).
+fn mul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+fn sears_le(k: f64) -> (f64, f64) {
+    use flexair_aero::theodorsen::{bessel_j0, bessel_j1, theodorsen};
+    let c = theodorsen(k);
+    let (j0, j1) = (bessel_j0(k), bessel_j1(k));
+    let s = mul((c.re, c.im), (j0, -j1));
+    let s = (s.0, s.1 + j1);
+    mul(s, (k.cos(), -k.sin()))
+}
+
+/// Kussner's function psi(s) (s in semichords travelled by the gust front past the leading
+/// edge), by the inverse transform of the causal step response written here:
+/// psi(s) = (2/pi) int_0^inf Re S_LE(k) sin(k s) / k dk (midpoint rule to k = 400, the tail
+/// ~ k^-3/2 / s beyond).
+fn kussner(s: f64) -> f64 {
+    let (dk, kmax) = (0.0025, 400.0);
+    let n = (kmax / dk) as usize;
+    let mut sum = 0.0;
+    for i in 0..n {
+        let k = (i as f64 + 0.5) * dk;
+        sum += sears_le(k).0 * (k * s).sin() / k;
+    }
+    2.0 / std::f64::consts::PI * sum * dk
+}
+
+#[test]
+fn a_fitted_gust_column_reproduces_sears_and_its_step_response_kussner() {
+    // A 2-D section (b = 1 m, unit span) with a heave mode: the lift per unit local gust angle
+    // is 2 pi (2b) S_LE(k) q (up; the heave row is positive down: -). The heave column is
+    // Theodorsen's plunge lift, so that the gust column shares its lag roots in the fit.
+    let b = 1.0;
+    let ks: Vec<f64> = (0..=30)
+        .map(|i| 0.05 * i as f64 * (1.0 + 0.1 * i as f64))
+        .collect();
+    let mut real = Vec::new();
+    let mut imag = Vec::new();
+    for &k in &ks {
+        let c = flexair_aero::theodorsen::theodorsen(k);
+        // Plunge h (m, down): L = -2 pi q 2b (C ik h / b) - pi rho b^2 h'' -> per q.
+        let hh = mul((c.re, c.im), (0.0, k));
+        let hh = (
+            -4.0 * std::f64::consts::PI * hh.0 + 2.0 * std::f64::consts::PI * k * k,
+            -4.0 * std::f64::consts::PI * hh.1,
+        );
+        let g = sears_le(k);
+        let hg = (
+            -4.0 * std::f64::consts::PI * b * g.0,
+            -4.0 * std::f64::consts::PI * b * g.1,
+        );
+        real.push(format!("[[{:e}, {:e}]]", -hh.0, -hg.0));
+        imag.push(format!("[[{:e}, {:e}]]", -hh.1, -hg.1));
+    }
+    let tail = format!(
+        r#"
+[points.ac]
+position_m = [0.0, 0.0, 0.0]
+[[modes]]
+name = "heave"
+frequency_hz = 2.0
+damping_ratio = 0.0
+generalized_mass_kg = 100.0
+symmetry = "symmetric"
+[modes.shapes.ac]
+translation = [0.0, 0.0, 1.0]
+rotation = [0.0, 0.0, 0.0]
+[gaf]
+reference_semichord_m = {b}
+outputs = ["heave"]
+inputs = ["heave", "gust_w.wing"]
+[gaf.unsteady]
+kind = "roger"
+fit = {{ lag_roots = [0.08, 0.3, 1.1, 4.0] }}
+[[gaf.unsteady.tabulated]]
+mach = 0.0
+k = {ks:?}
+real = [{}]
+imag = [{}]
+"#,
+        real.join(", "),
+        imag.join(", ")
+    );
+    let zones = "[[aero.zones]]\nname = \"wing\"\nposition_m = [0.0, 0.0, 0.0]\ncl_alpha = 0.0\n";
+    let a = load(&aircraft(zones, &tail));
+    let gaf = a.source.spec.gaf.as_ref().unwrap();
+    let (models, reports) = flexair_core::unsteady_fit::fit(gaf).unwrap();
+    let (md, rep) = (&models[0], &reports[0]);
+    // The stated error, and the gust column without rates (A1 = A2 = 0), shared lag roots.
+    assert!(
+        rep.max_rel < 0.05,
+        "fit error {} {:?}",
+        rep.max_rel,
+        rep.entry_max_rel
+    );
+    assert_eq!(md.a1.as_ref().unwrap()[0][1], 0.0);
+    assert_eq!(md.a2.as_ref().unwrap()[0][1], 0.0);
+    let roots = md.lag_roots.clone().unwrap();
+    let lags = md.lag_matrices.clone().unwrap();
+    let a0 = md.a0[0][1];
+    let gust_fit = |k: f64| -> (f64, f64) {
+        // Q(ik) = A0 + sum A_l ik / (ik + beta_l).
+        let mut q = (a0, 0.0);
+        for (l, beta) in roots.iter().enumerate() {
+            let d = beta * beta + k * k;
+            let f = (k * k / d, k * beta / d);
+            q.0 += lags[l][0][1] * f.0;
+            q.1 += lags[l][0][1] * f.1;
+        }
+        q
+    };
+    // Against Sears, at the tabulated and at the intermediate reduced frequencies, within the
+    // stated error (relative to the size of Q(k), as the report states it; 1.5x between nodes).
+    let norm = |k: f64| -> f64 {
+        let c = flexair_aero::theodorsen::theodorsen(k);
+        let hh = mul((c.re, c.im), (0.0, k));
+        let pi4 = 4.0 * std::f64::consts::PI;
+        let h = ((pi4 * hh.0 - 2.0 * std::f64::consts::PI * k * k).powi(2) + (pi4 * hh.1).powi(2))
+            .sqrt();
+        let g = sears_le(k);
+        (h * h + pi4 * pi4 * b * b * (g.0 * g.0 + g.1 * g.1)).sqrt()
+    };
+    let mut worst = 0.0f64;
+    for (i, &k) in ks.iter().enumerate() {
+        let mids = if i + 1 < ks.len() {
+            vec![k, 0.5 * (k + ks[i + 1])]
+        } else {
+            vec![k]
+        };
+        for (j, kk) in mids.into_iter().enumerate() {
+            let g = sears_le(kk);
+            let want = (
+                4.0 * std::f64::consts::PI * b * g.0,
+                4.0 * std::f64::consts::PI * b * g.1,
+            );
+            let got = gust_fit(kk);
+            let err = ((got.0 - want.0).powi(2) + (got.1 - want.1).powi(2)).sqrt() / norm(kk);
+            let limit = if j == 0 {
+                rep.max_rel * (1.0 + 1e-9)
+            } else {
+                1.5 * rep.max_rel
+            };
+            assert!(err <= limit, "k = {kk}: error {err} above {limit}");
+            worst = worst.max(err);
+        }
+    }
+    // The sharp-edged gust: the fitted column's step response in reduced time s = V t / b is
+    // A0 + sum A_l e^{-beta_l s}; over 4 pi b it follows Kussner's function.
+    let psi_fit = |s: f64| -> f64 {
+        let mut v = a0;
+        for (l, beta) in roots.iter().enumerate() {
+            v += lags[l][0][1] * (-beta * s).exp();
+        }
+        v / (4.0 * std::f64::consts::PI * b)
+    };
+    let mut worst_k = 0.0f64;
+    for s in [1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 40.0] {
+        let exact = kussner(s);
+        // The independent computation against R. T. Jones's exponential approximation of
+        // Kussner's function, 1 - 0.236 e^{-0.058 s} - 0.513 e^{-0.364 s} - 0.171 e^{-2.42 s}
+        // (as quoted in Bisplinghoff, Ashley & Halfman, Aeroelasticity, 1955, sec. 5-7; good
+        // to about 1 %).
+        let approx = 1.0
+            - 0.236 * (-0.058 * s).exp()
+            - 0.513 * (-0.364 * s).exp()
+            - 0.171 * (-2.42 * s).exp();
+        assert!(
+            (exact - approx).abs() < 0.015,
+            "s = {s}: {exact} vs approximation {approx}"
+        );
+        worst_k = worst_k.max((psi_fit(s) - exact).abs());
+    }
+    // psi(0) = 0 (no lift at the gust front) and psi -> 1.
+    assert!(kussner(1e-3).abs() < 0.02 && (kussner(60.0) - 1.0).abs() < 0.02);
+    assert!(worst_k < 0.03, "step response against Kussner: {worst_k}");
+    eprintln!(
+        "Sears fit error {worst} (stated {}), Kussner {worst_k}",
+        rep.max_rel
+    );
+}

@@ -37,6 +37,7 @@ pub mod sensors;
 pub mod stations;
 pub mod structure;
 pub mod wind;
+pub mod zones;
 
 use crate::dynamics::kinematics::PointState;
 use crate::dynamics::loads::Loads;

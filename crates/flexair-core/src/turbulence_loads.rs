@@ -416,13 +416,25 @@ pub fn gust_columns(
     lin: &crate::linearize::LinearModel,
     lateral: bool,
 ) -> Vec<(usize, f64, String)> {
-    let _ = (lin, lateral);
-    Vec::new()
+    let axis = if lateral { 1 } else { 2 };
+    lin.layout
+        .disturbances
+        .iter()
+        .enumerate()
+        .filter_map(|(j, r)| match r {
+            crate::model::DisturbanceRole::Gust { axis: a, .. } if *a == axis => Some((
+                j,
+                lin.disturbance_delay_s[j],
+                lin.disturbances.signals[j].name.clone(),
+            )),
+            _ => None,
+        })
+        .collect()
 }
 
 /// B_w, D_w and their number of columns.
 fn disturbance_matrices(lin: &crate::linearize::LinearModel) -> (&[f64], &[f64], usize) {
-    (&lin.b, &lin.d, lin.m())
+    (&lin.b_w, &lin.d_w, lin.n_w())
 }
 
 /// Trim `model` for `targets` in the steady part of `env`, linearize, and analyse the

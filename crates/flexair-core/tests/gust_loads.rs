@@ -584,3 +584,98 @@ fn monte_carlo_sigma_of_a_load_equals_the_frequency_domain_sigma() {
         assert!(se_sigma < 0.05 * want, "{what}: the estimate is too noisy to test ({se_sigma})");
     }
 }
+
+fn fixture(name: &str) -> LoadedAircraft {
+    flexair_core::load_aircraft(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tests/fixtures")
+            .join(name),
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A 1 g trim gives the station loads of a hand computation from the lumped masses (weights:
+/// no acceleration in steady level flight) and the lift of the zones on the summed side,
+/// L_z = qbar S (cl0 + cl_alpha alpha) along (sin alpha, 0, -cos alpha) (docs/loads.md).
+#[test]
+fn one_g_station_loads_equal_the_masses_and_the_lift_of_the_zones() {
+    use flexair_core::run::{self, TrimTargets};
+    let ac = fixture("gust_loads.toml");
+    let env = EnvironmentSpec::default();
+    let op = run::trim_in(
+        &ac.model,
+        &TrimTargets::default(),
+        &run::steady_environment(&env).unwrap(),
+    )
+    .unwrap();
+    let (alpha, theta, qbar) = (op.y[out::ALPHA], op.y[out::THETA], op.y[out::QBAR]);
+    assert!((alpha - theta).abs() < 1e-9 && alpha.abs() > 1e-3);
+    let g = 9.80665;
+    let g_b = [-g * theta.sin(), 0.0, g * theta.cos()];
+    let (s_ref, cl_alpha_wing, cl_alpha_htp) = (60.0, 2.1, 0.8);
+    let zone_force = |cl_alpha: f64| {
+        let l = qbar * s_ref * cl_alpha * alpha;
+        [l * alpha.sin(), 0.0, -l * alpha.cos()]
+    };
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let station = |name: &str| -> [f64; 6] {
+        let mut v = [0.0; 6];
+        for (k, c) in ["fx", "fy", "fz", "mx", "my", "mz"].iter().enumerate() {
+            v[k] = op.y[ac.model.outputs.index(&format!("load.{name}.{c}")).unwrap()];
+        }
+        v
+    };
+    // (station, cut, mass (kg) at r_m, zone force at r_z)
+    for (name, cut, m, r_m, f_z, r_z) in [
+        (
+            "wing_root_r",
+            [0.0, 2.0, 0.0],
+            2000.0,
+            [0.0, 6.0, 0.0],
+            zone_force(cl_alpha_wing),
+            [0.5, 6.0, 0.0],
+        ),
+        (
+            "rear_fuselage",
+            [-6.0, 0.0, 0.0],
+            2000.0,
+            [-12.0, 0.0, -0.5],
+            zone_force(cl_alpha_htp),
+            [-12.0, 0.0, -0.5],
+        ),
+    ] {
+        let w = [m * g_b[0], m * g_b[1], m * g_b[2]];
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let mw = cross(sub(r_m, cut), w);
+        let mz = cross(sub(r_z, cut), f_z);
+        let want = [
+            w[0] + f_z[0],
+            w[1] + f_z[1],
+            w[2] + f_z[2],
+            mw[0] + mz[0],
+            mw[1] + mz[1],
+            mw[2] + mz[2],
+        ];
+        let got = station(name);
+        let scale = want.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        for k in 0..6 {
+            assert!(
+                (got[k] - want[k]).abs() < 1e-7 * scale,
+                "{name}[{k}]: {} vs {}",
+                got[k],
+                want[k]
+            );
+        }
+        // The zone's lift dominates the wing root: it bends the wing up (mx < 0 on the right
+        // wing with the summed side outboard).
+        if name == "wing_root_r" {
+            assert!(got[3] < 0.0, "{got:?}");
+        }
+    }
+}

@@ -53,6 +53,8 @@ pub struct Zone {
     pub cl_alpha: f64,
     /// Share of dCY/dbeta (1/rad, on the reference area).
     pub cy_beta: f64,
+    /// Share of the lift at zero alpha (on the reference area; station loads only).
+    pub cl0: f64,
 }
 
 /// The zones of a model, with the sampling points of the wind field.
@@ -92,6 +94,39 @@ impl Zones {
     #[inline]
     pub fn delay(x: f64, v: f64) -> f64 {
         if v > 1e-6 { -x / v } else { 0.0 }
+    }
+
+    /// The load of every zone on the monitoring stations, (F_z, r_z) in body axes, into `out`
+    /// (docs/loads.md, *Zones*): the zone's share of the lift at its local angle of attack,
+    /// L_z = qbar S (cl0_z + cl_alpha_z (alpha + alpha_g,z)) along the lift direction
+    /// (sin alpha, 0, -cos alpha), and its side force qbar S cy_beta_z (beta + beta_g,z) along
+    /// body y, at the zone's position. alpha and beta are those of the build-up (constant wind
+    /// and the field's body-x component at the CG), alpha_g = -w_g,z / V, beta_g = -w_g,y / V.
+    /// This distributes the aerodynamic loads for the station sums only; the equations of
+    /// motion see the build-up and the zones' gust increments ([`Zones::rigid_loads`]).
+    #[inline]
+    pub fn station_loads_into(
+        &self,
+        st: &EvalState,
+        reference: &Reference,
+        out: &mut [(Vector3<f64>, Vector3<f64>)],
+    ) {
+        let a = &st.air;
+        let qs = a.qbar * reference.area;
+        let (sa, ca) = a.alpha.sin_cos();
+        let inv_v = if a.airspeed > 1e-6 {
+            1.0 / a.airspeed
+        } else {
+            0.0
+        };
+        for ((zone, w), o) in self.zones.iter().zip(&st.zone_gust_b).zip(out.iter_mut()) {
+            let lift = qs * (zone.cl0 + zone.cl_alpha * (a.alpha - w.z * inv_v));
+            let side = qs * zone.cy_beta * (a.beta - w.y * inv_v);
+            *o = (
+                Vector3::new(lift * sa, side, -lift * ca),
+                zone.position_b,
+            );
+        }
     }
 
     /// The zones' gust increments of the rigid loads into `rigid` and `st.zone_force_b`

@@ -71,6 +71,8 @@ struct Work {
     wind: crate::components::wind::WindScratch,
     /// The station loads of the last evaluation with outputs (6 per station).
     stations: Vec<f64>,
+    /// The zones' loads on the stations (F_z, r_z), one per zone.
+    zone_loads: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
 /// The point-kinematics needs of the right-hand side (engines: position; fed-back sensors and
@@ -143,6 +145,7 @@ impl Evaluator {
                 lags: model.aero.structure().states.clone(),
                 wind: Default::default(),
                 stations: vec![0.0; 6 * model.stations.stations.len()],
+                zone_loads: vec![(Vector3::zeros(), Vector3::zeros()); model.zones.zones.len()],
             },
             outside_grid_evaluations: 0,
             last_residual_iterations: 0,
@@ -402,14 +405,15 @@ impl Work {
             st.points
                 .update_outputs(&model.structure.points, &st.eta, &st.eta_dot, &st.eta_ddot);
             if !model.stations.is_empty() {
-                // The aerodynamic zones' (F_z, r_z) pairs plug in here, indexed by zone, once
-                // the aerodynamic model reports them ([[aero.zones]]; docs/loads.md). Until
-                // then there are none, and the build refuses any zone name.
-                let zones: &[(Vector3<f64>, Vector3<f64>)] = &[];
+                // The aerodynamic zones' (F_z, r_z) pairs, indexed by zone (docs/loads.md,
+                // *Zones*).
+                model
+                    .zones
+                    .station_loads_into(st, &model.reference, &mut self.zone_loads);
                 let input = crate::components::stations::SummationInput {
                     st,
                     aero: &self.loads.sources[Loads::AERO],
-                    zones,
+                    zones: &self.zone_loads,
                 };
                 model
                     .stations

@@ -467,6 +467,10 @@ pub struct ZoneSpec {
     /// area): its side-force increment is qbar S cy_beta beta_g. Default 0.
     #[serde(default)]
     pub cy_beta: f64,
+    /// The zone's share of the lift at zero angle of attack (on the reference area), used only
+    /// for the zone's load on monitoring stations (docs/loads.md, *Zones*). Default 0.
+    #[serde(default)]
+    pub cl0: f64,
 }
 
 /// One term of a coefficient: (constant or table) times the product of its factors.

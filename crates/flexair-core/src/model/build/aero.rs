@@ -148,6 +148,7 @@ pub(super) fn zones(cx: &mut Ctx, s: &AircraftSpec) -> Zones {
             position_b: to_body_position(s.reference.frame, z.position_m, s.mass.cg_m),
             cl_alpha: z.cl_alpha,
             cy_beta: z.cy_beta,
+            cl0: z.cl0,
         });
     }
     Zones {

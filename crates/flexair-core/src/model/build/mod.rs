@@ -165,7 +165,7 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
     let components = components::build(cx, s, registry, &st, &mut lay);
     sensors::environment_outputs(&mut lay);
     // Station outputs after the environment's: a model without stations keeps its outputs.
-    let stations = stations::build(cx, s, &st, &propulsion, &mut lay, &mut notes);
+    let stations = stations::build(cx, s, &st, &propulsion, &zones, &mut lay, &mut notes);
     let loads = initial::loads(&st, &components, &stations);
     let initial = initial::build(cx, s, &st, &lay);
     let aero = BuildUpGaf::new(rigid, gaf, &st);

@@ -17,6 +17,7 @@ pub(super) fn build(
     s: &AircraftSpec,
     st: &Structure,
     prop: &Propulsion,
+    zones: &crate::components::zones::Zones,
     lay: &mut Layouts,
     notes: &mut Vec<String>,
 ) -> Stations {
@@ -53,7 +54,7 @@ pub(super) fn build(
     );
     let mut stations = Vec::new();
     for (i, sp) in s.stations.iter().enumerate() {
-        if let Some(station) = station(cx, s, st, prop, &masses, i, sp, frame) {
+        if let Some(station) = station(cx, s, st, (prop, zones), &masses, i, sp, frame) {
             stations.push(station);
         }
     }
@@ -85,7 +86,7 @@ fn station(
     cx: &mut Ctx,
     s: &AircraftSpec,
     st: &Structure,
-    prop: &Propulsion,
+    (prop, zones): (&Propulsion, &crate::components::zones::Zones),
     masses: &[LumpedMass],
     i: usize,
     sp: &spec::StationSpec,
@@ -140,15 +141,26 @@ fn station(
                     side.push(ix);
                 }
             }
+            let mut zone_side: Vec<usize> = Vec::new();
             for (j, z) in sp.zones.iter().enumerate() {
-                // No aerodynamic zones exist yet ([[aero.zones]], docs/loads.md): every name
-                // is unknown.
-                cx.err(
-                    format!("{p}.zones[{j}]"),
-                    format!(
-                        "unknown aerodynamic zone `{z}`; the aircraft has no zones ([[aero.zones]])"
-                    ),
-                );
+                match zones.zones.iter().position(|d| d.name == *z) {
+                    Some(k) if zone_side.contains(&k) => {
+                        cx.err(format!("{p}.zones[{j}]"), format!("zone `{z}` is listed twice"));
+                    }
+                    Some(k) => zone_side.push(k),
+                    None => {
+                        let known: Vec<&str> =
+                            zones.zones.iter().map(|d| d.name.as_str()).collect();
+                        cx.err(
+                            format!("{p}.zones[{j}]"),
+                            if known.is_empty() {
+                                format!("unknown aerodynamic zone `{z}`; the aircraft has no zones ([[aero.zones]])")
+                            } else {
+                                format!("unknown aerodynamic zone `{z}`; the zones are {}", known.join(", "))
+                            },
+                        );
+                    }
+                }
             }
             if sp.whole_aero && !sp.zones.is_empty() {
                 cx.err(
@@ -163,7 +175,7 @@ fn station(
                 engines: (0..prop.engines.len())
                     .filter(|&e| side.contains(&prop.engines[e].point))
                     .collect(),
-                zones: Vec::new(),
+                zones: zone_side,
                 whole_aero: sp.whole_aero,
             }
         }

@@ -224,7 +224,7 @@ fn variant(
     zero_engine_shapes: bool,
 ) -> Arc<flexair_core::model::Model> {
     let mut src = base.source.clone();
-    src.spec.initial.eta.clear();
+    src.spec.initial.as_mut().unwrap().eta.clear();
     for (i, m) in src.spec.modes.iter_mut().enumerate() {
         m.treatment = treat(i, &m.name);
         if zero_engine_shapes {

@@ -61,6 +61,11 @@ pub fn run(file: &Path, set: &SetFlags) -> Result<(), Error> {
                 }
             );
         }
+        if m.structure.matrices.is_some() {
+            say!(
+                "    (full generalized matrices of [structure]: f, zeta and M_gen are the diagonal equivalents sqrt(K_jj/M_jj)/2pi, C_jj/(2 sqrt(K_jj M_jj)), M_jj)"
+            );
+        }
         for t in &m.structure.truncated {
             say!("    {t:<24} (truncated)");
         }

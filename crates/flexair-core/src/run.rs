@@ -558,6 +558,12 @@ pub fn prepare(a: &LoadedAircraft, job: &SimulationJob) -> Result<Prepared, Erro
             message,
         })
     };
+    if a.source.spec.initial.is_none() {
+        return Err(Error::invalid(
+            "initial",
+            "a clamped model without [initial] has no flight condition to simulate: give initial.altitude_m and initial.airspeed_m_s",
+        ));
+    }
     if !(duration.is_finite() && duration >= 0.0) {
         return setting(
             "duration",

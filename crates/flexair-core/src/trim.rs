@@ -846,6 +846,12 @@ fn trim_steady(
     settings: &TrimSettings,
     warm: Option<&OperatingPoint>,
 ) -> Result<OperatingPoint, Error> {
+    if eval.model().clamped {
+        return Err(Error::invalid(
+            "trim",
+            "a clamped model (kind = \"clamped\") has no rigid body to trim; simulate or analyse it from its [initial] state",
+        ));
+    }
     req.validate()?;
     settings.validate()?;
     let mut pb = Problem::new(eval, req);

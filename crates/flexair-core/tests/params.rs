@@ -330,7 +330,7 @@ fn changes_reach_the_model_and_the_spec() {
     assert_eq!(p["mass.mass_kg"], 5500.0);
     // Unchanged fields keep their values; the original aircraft is untouched.
     assert_eq!(p["reference.area_m2"], 30.0);
-    assert_eq!(a.source.spec.mass.mass_kg, 5000.0);
+    assert_eq!(a.source.spec.mass().mass_kg, 5000.0);
     // No changes: the same aircraft.
     let c = a.with_params(&[]).unwrap();
     assert!(Arc::ptr_eq(&c.model, &a.model));

@@ -8,6 +8,13 @@
 //! Newton's method on the residualized block, Jacobian K - dQ/deta
 //! ([`Structure::residualize`]). Truncated modes were removed with their shapes and GAF rows
 //! and columns when the model was built.
+//!
+//! With full generalized matrices (`[structure]`, [`ModalMatrices`]) the modal equations of
+//! the kept modes are coupled: M eta'' + C eta' + K eta = Q, M, C, K over the kept modes (the
+//! rows and columns of truncated modes removed). Every kept mode is dynamic then (the build
+//! refuses residualized modes with full matrices). The per-mode M_j, w_j, zeta_j of such a
+//! model are the diagonal equivalents M_jj, sqrt(K_jj / M_jj), C_jj / (2 sqrt(K_jj M_jj)),
+//! used only for scaling and labels.
 
 use crate::components::aero::AeroScratch;
 use crate::dynamics::loads::Loads;
@@ -75,9 +82,23 @@ pub struct Point {
     pub psi: Vec<Vector3<f64>>,
 }
 
+/// Full generalized matrices over the kept modes (row-major, n x n, n = kept modes).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ModalMatrices {
+    /// Generalized mass M.
+    pub mass: Vec<f64>,
+    /// Generalized damping C.
+    pub damping: Vec<f64>,
+    /// Generalized stiffness K.
+    pub stiffness: Vec<f64>,
+}
+
 /// The elastic structure.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Structure {
+    /// Full generalized matrices over the kept modes, when the file gives them (`[structure]`);
+    /// None: diagonal, from the modes' M_j, w_j, zeta_j.
+    pub matrices: Option<ModalMatrices>,
     /// Kept modes (dynamic and residualized), file order.
     pub modes: Vec<Mode>,
     /// Names of truncated modes.
@@ -118,6 +139,7 @@ impl Structure {
             _ => None,
         };
         Self {
+            matrices: None,
             modes,
             truncated,
             points,
@@ -125,6 +147,42 @@ impl Structure {
             dynamic,
             dynamic_states,
             contiguous,
+        }
+    }
+
+    /// With full generalized matrices over the kept modes (module docs).
+    pub fn with_matrices(mut self, m: ModalMatrices) -> Self {
+        self.matrices = Some(m);
+        self
+    }
+
+    /// Generalized mass M_ij of kept modes i, j.
+    pub fn mass_ij(&self, i: usize, j: usize) -> f64 {
+        match &self.matrices {
+            Some(m) => m.mass[i * self.modes.len() + j],
+            None if i == j => self.modes[i].mass,
+            None => 0.0,
+        }
+    }
+
+    /// Generalized damping C_ij of kept modes i, j.
+    pub fn damping_ij(&self, i: usize, j: usize) -> f64 {
+        match &self.matrices {
+            Some(m) => m.damping[i * self.modes.len() + j],
+            None if i == j => {
+                let md = &self.modes[i];
+                2.0 * md.zeta * md.omega * md.mass
+            }
+            None => 0.0,
+        }
+    }
+
+    /// Generalized stiffness K_ij of kept modes i, j.
+    pub fn stiffness_ij(&self, i: usize, j: usize) -> f64 {
+        match &self.matrices {
+            Some(m) => m.stiffness[i * self.modes.len() + j],
+            None if i == j => self.modes[i].stiffness(),
+            None => 0.0,
         }
     }
 

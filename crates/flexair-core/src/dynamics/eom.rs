@@ -8,7 +8,12 @@
 //! - M_j (eta_j'' + 2 zeta_j w_j eta_j' + w_j^2 eta_j) = Q_j for the dynamic modes; with an
 //!   added mass (the aerodynamic model reports one) the modal accelerations solve
 //!   (M - M_a) eta'' = Q - C eta' - K eta on the dynamic block, and the rigid rows' added-mass
-//!   loads follow from eta''.
+//!   loads follow from eta''. With full generalized matrices (every kept mode dynamic) the
+//!   modal equations are M eta'' + C eta' + K eta = Q, and (M - M_a) eta'' = Q - C eta' - K eta
+//!   is solved on the dynamic block (M_a = 0 without an added mass).
+//!
+//! A clamped model (`kind = "clamped"`) holds its (fictitious) rigid body: every rigid-body
+//! derivative is zero, so the air data stay those of the initial state.
 //!
 //! Gravity acts at the CG and does no work on the free-free modes.
 
@@ -29,6 +34,8 @@ pub struct ModalWork {
     rhs: Vec<f64>,
     /// Whether the aerodynamic model reports an added mass.
     added: bool,
+    /// Whether the structure has full generalized matrices.
+    full: bool,
 }
 
 impl ModalWork {
@@ -39,6 +46,7 @@ impl ModalWork {
             mass: vec![0.0; n * n],
             rhs: vec![0.0; n],
             added: model.aero.structure().added_mass,
+            full: model.structure.matrices.is_some(),
         }
     }
 }
@@ -56,6 +64,9 @@ pub fn modal(
 ) {
     let s = &model.structure;
     let nd = s.dynamic.len();
+    if w.full {
+        return modal_full(model, st, loads, aero, w, dx);
+    }
     let added = w.added;
     if added {
         w.mass.fill(0.0);
@@ -92,12 +103,61 @@ pub fn modal(
     }
 }
 
+/// [`modal`] with full generalized matrices: every kept mode is dynamic (index a = kept k).
+#[inline]
+fn modal_full(
+    model: &Model,
+    st: &mut EvalState,
+    loads: &mut Loads,
+    aero: &mut AeroScratch,
+    w: &mut ModalWork,
+    dx: &mut [f64],
+) {
+    let s = &model.structure;
+    let Some(mm) = &s.matrices else { return };
+    let n = s.modes.len();
+    w.mass.copy_from_slice(&mm.mass);
+    if w.added {
+        model.aero.added_mass(st, aero, &s.dynamic, &mut w.mass);
+    }
+    for a in 0..n {
+        let (c, k) = (
+            &mm.damping[a * n..(a + 1) * n],
+            &mm.stiffness[a * n..(a + 1) * n],
+        );
+        let mut r = loads.q[a];
+        for b in 0..n {
+            r -= c[b] * st.eta_dot[b] + k[b] * st.eta[b];
+        }
+        w.rhs[a] = r;
+    }
+    solve_in_place(&mut w.mass, n, &mut w.rhs);
+    st.eta_ddot[..n].copy_from_slice(&w.rhs[..n]);
+    if w.added {
+        model
+            .aero
+            .added_mass_loads(st, aero, &mut loads.sources[Loads::AERO]);
+    }
+    for (&k, &(ie, ied)) in s.dynamic.iter().zip(&s.dynamic_states) {
+        dx[ie] = st.eta_dot[k];
+        dx[ied] = st.eta_ddot[k];
+    }
+}
+
 /// The rigid-body derivatives (position, quaternion, velocity, rates) from the summed loads;
 /// V' and Omega' also into `st.rigid`.
 #[inline]
 pub fn rigid(model: &Model, x: &[f64], st: &mut EvalState, loads: &Loads, dx: &mut [f64]) {
     let b = &model.layout.blocks;
     let r = &mut st.rigid;
+    if model.clamped {
+        // Clamped model: the rigid body is held (module docs).
+        let n = b.omega_b.end - b.pos_n.start;
+        dx[b.pos_n.start..b.pos_n.start + n].fill(0.0);
+        r.vel_dot = Vector3::zeros();
+        r.omega_dot = Vector3::zeros();
+        return;
+    }
     let (vel, omega) = (r.vel_b, r.omega_b);
     let f = loads.total_force();
     let mm = loads.total_moment();

@@ -220,7 +220,7 @@ pub fn run(aircraft: &LoadedAircraft, job: &FlutterJob) -> Result<FlutterReport,
         "closed"
     };
     let mut opts = job.options.clone();
-    opts.clamped |= job.method != Method::StateSpace;
+    opts.clamped |= job.method != Method::StateSpace || loaded.model.clamped;
     let speeds = job
         .speeds
         .airspeeds_in(opts.altitude, &opts.environment.atmosphere);

@@ -2,7 +2,8 @@
 //! cross-check of the state-space sweep.
 //!
 //! Clamped, modal: for the dynamic (kept) modes, M = diag(M_j), C = diag(2 zeta_j w_j M_j),
-//! K = diag(w_j^2 M_j), and Q the modal rows and columns of the tabulated GAF (a mode missing
+//! K = diag(w_j^2 M_j) (the full generalized M, C, K of `[structure]` when the file gives
+//! them), and Q the modal rows and columns of the tabulated GAF (a mode missing
 //! from the table has a zero row/column), so that
 //! [ (V/b)^2 M p_bar^2 + (V/b) C p_bar + K - qbar Q(ik) ] xi = 0 is solved by
 //! [`flexair_aero::pk_method`] (iteration on k until Im p_bar = k).
@@ -265,11 +266,24 @@ pub fn structure(a: &LoadedAircraft) -> Result<(StructuralModel, Vec<String>), E
         .filter(|m| matches!(m.role, ModeRole::Dynamic { .. }))
         .collect();
     let n = modes.len();
-    let diag =
-        |f: &dyn Fn(usize) -> f64| Mat::from_fn(n, n, |i, j| if i == j { f(i) } else { 0.0 });
-    let m = diag(&|i| modes[i].mass);
-    let c = diag(&|i| 2.0 * modes[i].zeta * modes[i].omega * modes[i].mass);
-    let k = diag(&|i| modes[i].omega * modes[i].omega * modes[i].mass);
+    let st = &a.model.structure;
+    // Kept indices of the dynamic modes (all kept modes with full matrices).
+    let kept = &st.dynamic;
+    let (m, c, k) = if st.matrices.is_some() {
+        (
+            Mat::from_fn(n, n, |i, j| st.mass_ij(kept[i], kept[j])),
+            Mat::from_fn(n, n, |i, j| st.damping_ij(kept[i], kept[j])),
+            Mat::from_fn(n, n, |i, j| st.stiffness_ij(kept[i], kept[j])),
+        )
+    } else {
+        let diag =
+            |f: &dyn Fn(usize) -> f64| Mat::from_fn(n, n, |i, j| if i == j { f(i) } else { 0.0 });
+        (
+            diag(&|i| modes[i].mass),
+            diag(&|i| 2.0 * modes[i].zeta * modes[i].omega * modes[i].mass),
+            diag(&|i| modes[i].omega * modes[i].omega * modes[i].mass),
+        )
+    };
     let s = StructuralModel::new(m, Some(c), k).map_err(aero_err)?;
     Ok((s, modes.iter().map(|m| m.name.clone()).collect()))
 }

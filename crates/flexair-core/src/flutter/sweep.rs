@@ -227,6 +227,17 @@ pub fn sweep(
     values: &[f64],
     opts: &FlutterOptions,
 ) -> Result<FlutterResult, Error> {
+    // A clamped model (`kind = "clamped"`) is always analysed clamped.
+    let forced;
+    let opts = if aircraft.model.clamped && !opts.clamped {
+        forced = FlutterOptions {
+            clamped: true,
+            ..opts.clone()
+        };
+        &forced
+    } else {
+        opts
+    };
     check_sweep(aircraft, parameter, values, opts)?;
     let fam = Family {
         base: aircraft,

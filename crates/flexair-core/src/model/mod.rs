@@ -130,6 +130,9 @@ pub struct Model {
     pub input_limits: Vec<(f64, f64)>,
     /// Blocks and roles of the states, inputs and outputs.
     pub layout: Layout,
+    /// A clamped model (`kind = "clamped"`): the rigid-body states are held (their
+    /// derivatives are zero), flutter is analysed clamped, trim is refused.
+    pub clamped: bool,
     /// What the build did that the file does not say (e.g. a tabulated GAF fitted on load),
     /// one sentence each; `flexair check` prints them, flutter results list them as warnings.
     pub notes: Vec<String>,

@@ -23,18 +23,30 @@ use std::collections::BTreeMap;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AircraftSpec {
+    /// What the file describes: a free-flying aircraft (default) or a clamped structure
+    /// (structure and GAF only; no rigid body).
+    #[serde(default, skip_serializing_if = "ModelKind::is_aircraft")]
+    pub kind: ModelKind,
     /// Name, description and provenance of the data.
     pub metadata: MetadataSpec,
-    /// Reference geometry and the frame positions are given in.
-    pub reference: ReferenceSpec,
-    /// Mass, centre of gravity and inertia.
-    pub mass: MassSpec,
+    /// Reference geometry and the frame positions are given in (required for an aircraft;
+    /// optional for a clamped model, whose positions are in body axes without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ReferenceSpec>,
+    /// Mass, centre of gravity and inertia (required for an aircraft; refused for a clamped
+    /// model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<MassSpec>,
     /// Named points on the airframe (components and mode shapes refer to them).
     #[serde(default)]
     pub points: BTreeMap<String, PointSpec>,
     /// Elastic modes (free-free, mean axes), with their shapes at every point.
     #[serde(default)]
     pub modes: Vec<ModeSpec>,
+    /// Full generalized matrices over the modes (instead of the per-mode frequency,
+    /// generalized mass and damping ratio).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure: Option<StructureSpec>,
     /// Control surfaces with limits and actuators.
     #[serde(default)]
     pub surfaces: Vec<SurfaceSpec>,
@@ -44,8 +56,10 @@ pub struct AircraftSpec {
     /// Sensors mounted at points.
     #[serde(default)]
     pub sensors: Vec<SensorSpec>,
-    /// Rigid aerodynamics: coefficient build-up.
-    pub aero: AeroSpec,
+    /// Rigid aerodynamics: coefficient build-up (required for an aircraft; refused for a
+    /// clamped model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aero: Option<AeroSpec>,
     /// Generalized aerodynamic forces for the flexible parts (RF, FR, FF).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gaf: Option<GafSpec>,
@@ -56,8 +70,99 @@ pub struct AircraftSpec {
     /// [`crate::components::Registry`]; each entry is checked by its factory.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub components: BTreeMap<String, Vec<serde_json::Value>>,
-    /// Initial condition used by `flexair simulate` without `--trim`.
-    pub initial: InitialSpec,
+    /// Initial condition used by `flexair simulate` without `--trim` (required for an
+    /// aircraft; a clamped model needs it only to be simulated).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<InitialSpec>,
+}
+
+/// What an aircraft file describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    /// A free-flying aircraft: rigid body in mean axes and elastic modes.
+    #[default]
+    Aircraft,
+    /// A clamped structure: elastic modes and GAF only, the rigid body held (no mass
+    /// properties, rigid aerodynamics or initial flight state needed).
+    Clamped,
+}
+
+impl ModelKind {
+    /// Whether this is the default, a free-flying aircraft.
+    pub fn is_aircraft(&self) -> bool {
+        *self == ModelKind::Aircraft
+    }
+}
+
+/// The fictitious rigid body of a clamped model (never integrated: its states are held).
+const CLAMPED_REFERENCE: ReferenceSpec = ReferenceSpec {
+    frame: FrameSpec::Body,
+    area_m2: 1.0,
+    chord_m: 1.0,
+    span_m: 1.0,
+    aero_reference_point_m: [0.0; 3],
+};
+const CLAMPED_MASS: MassSpec = MassSpec {
+    mass_kg: 1.0,
+    cg_m: [0.0; 3],
+    inertia: InertiaSpec {
+        ixx_kg_m2: 1.0,
+        iyy_kg_m2: 1.0,
+        izz_kg_m2: 1.0,
+        ixy_kg_m2: 0.0,
+        ixz_kg_m2: 0.0,
+        iyz_kg_m2: 0.0,
+    },
+};
+static CLAMPED_AERO: AeroSpec = AeroSpec {
+    force_axes: ForceAxes::Wind,
+    cl: Vec::new(),
+    cd: Vec::new(),
+    cy: Vec::new(),
+    cx: Vec::new(),
+    cz: Vec::new(),
+    croll: Vec::new(),
+    cpitch: Vec::new(),
+    cyaw: Vec::new(),
+};
+static CLAMPED_INITIAL: InitialSpec = InitialSpec {
+    north_m: 0.0,
+    east_m: 0.0,
+    altitude_m: 0.0,
+    airspeed_m_s: 0.0,
+    alpha_deg: 0.0,
+    beta_deg: 0.0,
+    phi_deg: 0.0,
+    theta_deg: 0.0,
+    psi_deg: 0.0,
+    rates_deg_s: [0.0; 3],
+    controls: BTreeMap::new(),
+    eta: BTreeMap::new(),
+};
+
+impl AircraftSpec {
+    /// Whether the file is a clamped model (`kind = "clamped"`).
+    pub fn is_clamped(&self) -> bool {
+        self.kind == ModelKind::Clamped
+    }
+    /// `[reference]`, or for a file without it (a clamped model; an aircraft's missing
+    /// section is an error of the build) the fictitious one: body frame, unit geometry.
+    pub fn reference(&self) -> &ReferenceSpec {
+        self.reference.as_ref().unwrap_or(&CLAMPED_REFERENCE)
+    }
+    /// `[mass]`, or the fictitious unit rigid body (as [`AircraftSpec::reference`]).
+    pub fn mass(&self) -> &MassSpec {
+        self.mass.as_ref().unwrap_or(&CLAMPED_MASS)
+    }
+    /// `[aero]`, or no rigid aerodynamics (as [`AircraftSpec::reference`]).
+    pub fn aero(&self) -> &AeroSpec {
+        self.aero.as_ref().unwrap_or(&CLAMPED_AERO)
+    }
+    /// `[initial]`, or altitude 0, airspeed 0 (as [`AircraftSpec::reference`]).
+    pub fn initial(&self) -> &InitialSpec {
+        self.initial.as_ref().unwrap_or(&CLAMPED_INITIAL)
+    }
 }
 
 /// A linear feedback law: command += gain * TF(s) * output, summed with the pilot (or trim)
@@ -202,12 +307,16 @@ pub enum Treatment {
 pub struct ModeSpec {
     /// Unique name.
     pub name: String,
-    /// Natural frequency f (w = 2 pi f).
-    pub frequency_hz: f64,
-    /// Structural damping ratio zeta.
-    pub damping_ratio: f64,
-    /// Generalized mass M (kg when shapes are in m per unit eta).
-    pub generalized_mass_kg: f64,
+    /// Natural frequency f (w = 2 pi f). Required unless `[structure]` gives the full
+    /// generalized matrices, and refused then.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequency_hz: Option<f64>,
+    /// Structural damping ratio zeta (as `frequency_hz`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<f64>,
+    /// Generalized mass M (kg when shapes are in m per unit eta; as `frequency_hz`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generalized_mass_kg: Option<f64>,
     /// Symmetric or antisymmetric.
     pub symmetry: Symmetry,
     /// Dynamic, residualized or truncated. Default dynamic.
@@ -217,6 +326,30 @@ pub struct ModeSpec {
     /// May be left out when the aircraft has no points.
     #[serde(default)]
     pub shapes: BTreeMap<String, ShapeSpec>,
+}
+
+/// Full generalized matrices over the `[[modes]]`, rows and columns in their file order
+/// (truncated modes included; their rows and columns are removed with them):
+/// M eta'' + C eta' + K eta = Q. Units with shapes in m per unit eta.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StructureSpec {
+    /// Generalized mass matrix M (symmetric, positive definite), kg.
+    pub generalized_mass_kg: Vec<Vec<f64>>,
+    /// Generalized stiffness matrix K (symmetric, positive definite: free-free elastic modes
+    /// have no zero frequency), N/m.
+    pub generalized_stiffness_n_per_m: Vec<Vec<f64>>,
+    /// Generalized damping matrix C (symmetric, positive semi-definite), N s/m. Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generalized_damping_n_s_per_m: Option<Vec<Vec<f64>>>,
+    /// Mean-axes check, translations: row i (x, y, z of the file's frame) column j is the
+    /// integral of phi_j,i dm over the structure (kg m per unit eta), zero for mean axes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rigid_translation_coupling_kg_m: Option<Vec<Vec<f64>>>,
+    /// Mean-axes check, rotations: row i column j is the integral of (r x phi_j)_i dm about
+    /// the CG (kg m^2 per unit eta), zero for mean axes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rigid_rotation_coupling_kg_m2: Option<Vec<Vec<f64>>>,
 }
 
 /// Mode shape at one point, in the file's frame.

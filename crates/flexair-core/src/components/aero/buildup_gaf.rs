@@ -17,8 +17,10 @@ pub struct BuildUpGaf {
     pub rigid: RigidAero,
     /// The generalized aerodynamic forces, if the aircraft has any.
     pub gaf: Option<Gaf>,
-    /// Generalized stiffness M w^2 of every kept mode (the static deflection of static
-    /// consistency).
+    /// Number of kept modes.
+    n_modes: usize,
+    /// Generalized stiffness K over the kept modes, row-major (diagonal M_j w_j^2 without full
+    /// matrices): the static deflection of static consistency.
     stiffness: Vec<f64>,
     reported: AeroStructure,
 }
@@ -56,7 +58,13 @@ impl BuildUpGaf {
         Self {
             rigid,
             gaf,
-            stiffness: structure.modes.iter().map(|m| m.stiffness()).collect(),
+            n_modes: structure.modes.len(),
+            stiffness: {
+                let n = structure.modes.len();
+                (0..n * n)
+                    .map(|ij| structure.stiffness_ij(ij / n, ij % n))
+                    .collect()
+            },
             reported,
         }
     }
@@ -74,10 +82,7 @@ impl BuildUpGaf {
     /// Fresh scratch space.
     pub fn work(&self) -> BuildUpGafWork {
         BuildUpGafWork {
-            gaf: self
-                .gaf
-                .as_ref()
-                .map(|g| GafWork::new(g, self.stiffness.len())),
+            gaf: self.gaf.as_ref().map(|g| GafWork::new(g, self.n_modes)),
         }
     }
 

@@ -489,12 +489,9 @@ impl Gaf {
     /// Quasi-static deflection eta_s of all kept modes under the current rigid and control
     /// inputs (module docs), from the xi of the last quasi-static fill.
     fn static_deflection(&self, stiffness: &[f64], qbar: f64, w: &mut GafWork) {
-        let nk = stiffness.len();
-        w.static_mat.fill(0.0);
-        for (k, kk) in stiffness.iter().enumerate() {
-            w.static_mat[k * nk + k] = *kk;
-            w.eta_s[k] = 0.0;
-        }
+        let nk = w.eta_s.len();
+        w.static_mat.copy_from_slice(&stiffness[..nk * nk]);
+        w.eta_s.fill(0.0);
         for (r, row) in self.rows.iter().enumerate() {
             let GafRow::Mode(kr) = *row else { continue };
             for (c, col) in self.cols.iter().enumerate() {
@@ -569,7 +566,7 @@ impl Gaf {
     }
 
     /// The unsteady rows with rates and the lag states `io.x` (module docs) into the loads,
-    /// and the lag derivatives into `io.dx`; `stiffness` holds M w^2 of every kept mode.
+    /// and the lag derivatives into `io.dx`; `stiffness` is the generalized stiffness K over the kept modes (row-major).
     #[inline(always)]
     pub fn elastic(&self, stiffness: &[f64], st: &EvalState, w: &mut GafWork, io: AeroIo) {
         let qbar = st.air.qbar;

@@ -70,16 +70,20 @@ pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec, body: &Body) -> RigidAero {
         v.join(", ")
     };
     let vars = Vars { surfaces, allowed };
-    let ax = s.aero.force_axes;
+    let ax = s.aero().force_axes;
     let (f_names, f_terms): ([&str; 3], [&Vec<TermSpec>; 3]) = match ax {
-        ForceAxes::Wind | ForceAxes::Stability => {
-            (["CL", "CD", "CY"], [&s.aero.cl, &s.aero.cd, &s.aero.cy])
-        }
-        ForceAxes::Body => (["CX", "CY", "CZ"], [&s.aero.cx, &s.aero.cy, &s.aero.cz]),
+        ForceAxes::Wind | ForceAxes::Stability => (
+            ["CL", "CD", "CY"],
+            [&s.aero().cl, &s.aero().cd, &s.aero().cy],
+        ),
+        ForceAxes::Body => (
+            ["CX", "CY", "CZ"],
+            [&s.aero().cx, &s.aero().cy, &s.aero().cz],
+        ),
     };
     let unused: &[(&str, &Vec<TermSpec>)] = match ax {
-        ForceAxes::Wind | ForceAxes::Stability => &[("CX", &s.aero.cx), ("CZ", &s.aero.cz)],
-        ForceAxes::Body => &[("CL", &s.aero.cl), ("CD", &s.aero.cd)],
+        ForceAxes::Wind | ForceAxes::Stability => &[("CX", &s.aero().cx), ("CZ", &s.aero().cz)],
+        ForceAxes::Body => &[("CL", &s.aero().cl), ("CD", &s.aero().cd)],
     };
     for (n, v) in unused {
         if !v.is_empty() {
@@ -104,9 +108,9 @@ pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec, body: &Body) -> RigidAero {
             coefficient(cx, &vars, f_names[2], f_terms[2]),
         ],
         [
-            coefficient(cx, &vars, "Cl", &s.aero.croll),
-            coefficient(cx, &vars, "Cm", &s.aero.cpitch),
-            coefficient(cx, &vars, "Cn", &s.aero.cyaw),
+            coefficient(cx, &vars, "Cl", &s.aero().croll),
+            coefficient(cx, &vars, "Cm", &s.aero().cpitch),
+            coefficient(cx, &vars, "Cn", &s.aero().cyaw),
         ],
     );
     RigidAero {

@@ -76,18 +76,21 @@ pub(super) fn build(
     st: &Structure,
     lay: &Layouts,
 ) -> InitialCondition {
-    let ic = &s.initial;
+    let ic = &s.initial();
     let inputs = &lay.inputs;
     // An aircraft without aerodynamics (no build-up terms, no GAF: a check case in vacuum or
     // without air loads) may start at rest relative to the air.
-    let a = &s.aero;
+    let a = &s.aero();
     let no_aero = s.gaf.is_none()
         && [
             &a.cl, &a.cd, &a.cy, &a.cx, &a.cz, &a.croll, &a.cpitch, &a.cyaw,
         ]
         .iter()
         .all(|t| t.is_empty());
-    if no_aero {
+    if s.initial.is_none() {
+        // No `[initial]`: a clamped model (an aircraft's missing section is reported by the
+        // kind check); it is simulated only with one (crate::run).
+    } else if no_aero {
         if !(ic.airspeed_m_s >= 0.0 && ic.airspeed_m_s.is_finite()) {
             cx.err(
                 "initial.airspeed_m_s",

@@ -19,12 +19,12 @@ pub(super) struct Body {
 }
 
 pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec) -> Body {
-    let frame = s.reference.frame;
-    cx.positive("reference.area_m2", s.reference.area_m2);
-    cx.positive("reference.chord_m", s.reference.chord_m);
-    cx.positive("reference.span_m", s.reference.span_m);
+    let frame = s.reference().frame;
+    cx.positive("reference.area_m2", s.reference().area_m2);
+    cx.positive("reference.chord_m", s.reference().chord_m);
+    cx.positive("reference.span_m", s.reference().span_m);
     let (lo, hi) = super::MASS_RANGE_KG;
-    let m = s.mass.mass_kg;
+    let m = s.mass().mass_kg;
     if !(m > 0.0) {
         cx.err(
             "mass.mass_kg",
@@ -36,7 +36,7 @@ pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec) -> Body {
             format!("expected a mass between {lo:e} kg and {hi:e} kg (a physical aircraft), found {m:e} kg"),
         );
     }
-    let cg = s.mass.cg_m;
+    let cg = s.mass().cg_m;
     let t = frame_rotation(frame);
     let (inertia, inertia_inv) = inertia(cx, s, &t);
     Body {
@@ -44,10 +44,10 @@ pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec) -> Body {
         inertia,
         inertia_inv,
         reference: Reference {
-            area: s.reference.area_m2,
-            chord: s.reference.chord_m,
-            span: s.reference.span_m,
-            arp: to_body_position(frame, s.reference.aero_reference_point_m, cg),
+            area: s.reference().area_m2,
+            chord: s.reference().chord_m,
+            span: s.reference().span_m,
+            arp: to_body_position(frame, s.reference().aero_reference_point_m, cg),
         },
     }
 }
@@ -55,7 +55,7 @@ pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec) -> Body {
 /// The tensor in the file frame, rotated to body axes (the structural -> body map `t` is the
 /// proper rotation diag(-1, 1, -1)), checked for definiteness and the triangle inequalities.
 fn inertia(cx: &mut Ctx, s: &AircraftSpec, t: &Matrix3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
-    let i = &s.mass.inertia;
+    let i = &s.mass().inertia;
     let tensor = Matrix3::new(
         i.ixx_kg_m2,
         -i.ixy_kg_m2,

@@ -9,6 +9,7 @@ mod gaf;
 mod initial;
 mod laws;
 mod mass;
+mod matrices;
 mod sensors;
 mod structure;
 
@@ -23,9 +24,14 @@ use std::collections::BTreeMap;
 pub(crate) struct Ctx<'a> {
     src: &'a Located<AircraftSpec>,
     diags: Vec<Diagnostic>,
+    /// Notes for [`Model::notes`] from the section builders.
+    notes: Vec<String>,
 }
 
 impl Ctx<'_> {
+    fn note(&mut self, msg: impl Into<String>) {
+        self.notes.push(msg.into());
+    }
     fn err(&mut self, path: impl Into<String>, msg: impl Into<String>) {
         let d = self.src.diag(path, msg);
         self.diags.push(d);
@@ -101,6 +107,7 @@ pub fn build_with(src: &Located<AircraftSpec>, registry: &Registry) -> Result<Mo
     let mut cx = Ctx {
         src,
         diags: Vec::new(),
+        notes: Vec::new(),
     };
     let model = build_inner(&mut cx, &src.spec, registry);
     if cx.diags.is_empty()
@@ -136,7 +143,64 @@ fn unique<'a>(
     }
 }
 
+/// The sections a model kind needs or refuses (docs/aircraft-format.md, *Clamped models*).
+fn check_kind(cx: &mut Ctx, s: &AircraftSpec) {
+    if s.is_clamped() {
+        let refuse = [
+            ("mass", s.mass.is_some(), "mass properties"),
+            ("aero", s.aero.is_some(), "rigid aerodynamics"),
+            (
+                "engines",
+                !s.engines.is_empty(),
+                "engines (thrust on the rigid body)",
+            ),
+        ];
+        for (key, given, what) in refuse {
+            if given {
+                cx.err(
+                    key,
+                    format!("a clamped model (kind = \"clamped\") has no rigid body, so no {what}: remove `{key}` (or the `kind` line for a free-flying aircraft)"),
+                );
+            }
+        }
+        if let Some(st) = &s.structure {
+            for (key, given) in [
+                (
+                    "rigid_translation_coupling_kg_m",
+                    st.rigid_translation_coupling_kg_m.is_some(),
+                ),
+                (
+                    "rigid_rotation_coupling_kg_m2",
+                    st.rigid_rotation_coupling_kg_m2.is_some(),
+                ),
+            ] {
+                if given {
+                    cx.err(
+                        format!("structure.{key}"),
+                        "the mean-axes coupling applies to free-flying aircraft; a clamped model has no rigid-body modes",
+                    );
+                }
+            }
+        }
+    } else {
+        for (key, given) in [
+            ("reference", s.reference.is_some()),
+            ("mass", s.mass.is_some()),
+            ("aero", s.aero.is_some()),
+            ("initial", s.initial.is_some()),
+        ] {
+            if !given {
+                cx.err(
+                    "",
+                    format!("missing required key `{key}` (required for a free-flying aircraft; write kind = \"clamped\" for a structure-only model)"),
+                );
+            }
+        }
+    }
+}
+
 fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Model> {
+    check_kind(cx, s);
     let body = mass::build(cx, s);
     // Names share one namespace per kind of input so that commands are unambiguous.
     let mut taken: BTreeMap<String, String> = BTreeMap::new();
@@ -147,7 +211,7 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
     let actuators = effectors::surfaces(cx, s, &st, &mut lay);
     let propulsion = effectors::engines(cx, s, &st, &mut lay);
     let rigid = aero::build(cx, s, &body);
-    let mut notes = Vec::new();
+    let mut notes = std::mem::take(&mut cx.notes);
     let gaf = s
         .gaf
         .as_ref()
@@ -165,7 +229,7 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
     let aero = BuildUpGaf::new(rigid, gaf, &st);
     Some(Model {
         name: s.metadata.name.clone(),
-        mass: s.mass.mass_kg,
+        mass: s.mass().mass_kg,
         inertia: body.inertia,
         inertia_inv: body.inertia_inv,
         reference: body.reference,
@@ -190,5 +254,6 @@ fn build_inner(cx: &mut Ctx, s: &AircraftSpec, registry: &Registry) -> Option<Mo
             outputs: lay.output_roles,
         },
         notes,
+        clamped: s.is_clamped(),
     })
 }

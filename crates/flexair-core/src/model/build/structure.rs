@@ -81,19 +81,58 @@ fn mode_role(
     n_res: &mut usize,
 ) -> Option<ModeRole> {
     let p = format!("modes[{j}]");
-    cx.positive_at_most(
-        &format!("{p}.frequency_hz"),
-        m.frequency_hz,
-        super::MAX_FREQUENCY_HZ,
-        "Hz",
-        "the highest natural frequency of a mode",
-    );
-    cx.positive(&format!("{p}.generalized_mass_kg"), m.generalized_mass_kg);
-    if !(m.damping_ratio >= 0.0) {
-        cx.err(
-            format!("{p}.damping_ratio"),
-            format!("expected a value >= 0, found {}", m.damping_ratio),
+    if s.structure.is_some() {
+        for (key, v) in [
+            ("frequency_hz", m.frequency_hz),
+            ("damping_ratio", m.damping_ratio),
+            ("generalized_mass_kg", m.generalized_mass_kg),
+        ] {
+            if v.is_some() {
+                cx.err(
+                    format!("{p}.{key}"),
+                    "not allowed with the full generalized matrices of `[structure]` (they give the mode's mass, stiffness and damping); remove it",
+                );
+            }
+        }
+        if m.treatment == Treatment::Residualized {
+            cx.err(
+                format!("{p}.treatment"),
+                "`residualized` needs diagonal modal equations; with the full generalized matrices of `[structure]` a mode is `dynamic` or `truncated`",
+            );
+        }
+    } else {
+        let mut need = |key: &str, v: Option<f64>| -> f64 {
+            v.unwrap_or_else(|| {
+                cx.err(
+                    format!("{p}.{key}"),
+                    format!("missing `{key}` (required unless `[structure]` gives the full generalized matrices)"),
+                );
+                f64::NAN
+            })
+        };
+        let (f, z, gm) = (
+            need("frequency_hz", m.frequency_hz),
+            need("damping_ratio", m.damping_ratio),
+            need("generalized_mass_kg", m.generalized_mass_kg),
         );
+        if m.frequency_hz.is_some() {
+            cx.positive_at_most(
+                &format!("{p}.frequency_hz"),
+                f,
+                super::MAX_FREQUENCY_HZ,
+                "Hz",
+                "the highest natural frequency of a mode",
+            );
+        }
+        if m.generalized_mass_kg.is_some() {
+            cx.positive(&format!("{p}.generalized_mass_kg"), gm);
+        }
+        if m.damping_ratio.is_some() && !(z >= 0.0) {
+            cx.err(
+                format!("{p}.damping_ratio"),
+                format!("expected a value >= 0, found {z}"),
+            );
+        }
     }
     for key in m.shapes.keys() {
         if point_index(s, key).is_none() {
@@ -136,7 +175,7 @@ fn mode_role(
 
 /// Points with the shapes of the kept modes `kept` (spec indices), in body axes.
 fn points(s: &AircraftSpec, kept: &[usize], frame: FrameSpec, t: Matrix3<f64>) -> Vec<Point> {
-    let cg = s.mass.cg_m;
+    let cg = s.mass().cg_m;
     s.points
         .iter()
         .map(|(name, ps)| {
@@ -240,7 +279,7 @@ pub(super) fn build(
     t: Matrix3<f64>,
     lay: &mut Layouts,
 ) -> Structure {
-    let frame = s.reference.frame;
+    let frame = s.reference().frame;
     let mut modes = Vec::new();
     let mut truncated = Vec::new();
     let mut kept_spec = Vec::new();
@@ -252,15 +291,37 @@ pub(super) fn build(
         };
         modes.push(Mode {
             name: m.name.clone(),
-            omega: 2.0 * std::f64::consts::PI * m.frequency_hz,
-            zeta: m.damping_ratio,
-            mass: m.generalized_mass_kg,
+            omega: 2.0 * std::f64::consts::PI * m.frequency_hz.unwrap_or(f64::NAN),
+            zeta: m.damping_ratio.unwrap_or(f64::NAN),
+            mass: m.generalized_mass_kg.unwrap_or(f64::NAN),
             symmetry: m.symmetry,
             role,
         });
         kept_spec.push(j);
     }
+    let full = s
+        .structure
+        .as_ref()
+        .and_then(|ss| super::matrices::build(cx, s, ss, &kept_spec));
+    if let Some(mm) = &full {
+        // Diagonal equivalents (components::structure module docs).
+        let n = kept_spec.len();
+        for (a, md) in modes.iter_mut().enumerate() {
+            let (m, c, k) = (
+                mm.mass[a * n + a],
+                mm.damping[a * n + a],
+                mm.stiffness[a * n + a],
+            );
+            md.mass = m;
+            md.omega = (k / m).sqrt();
+            md.zeta = c / (2.0 * (k * m).sqrt());
+        }
+    }
     let points = points(s, &kept_spec, frame, t);
     rigid_and_modal_states(lay, &mut modes);
-    Structure::new(modes, truncated, points)
+    let st = Structure::new(modes, truncated, points);
+    match full {
+        Some(mm) => st.with_matrices(mm),
+        None => st,
+    }
 }

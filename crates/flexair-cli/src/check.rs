@@ -16,6 +16,17 @@ pub fn run(file: &Path, set: &SetFlags) -> Result<(), Error> {
     for n in &m.notes {
         say!("  note: {n}");
     }
+    if m.clamped {
+        say!(
+            "  clamped model (kind = \"clamped\"): the rigid-body states are held (a fictitious unit body; no mass properties, no rigid aerodynamics)"
+        );
+    } else {
+        print_rigid(m)?;
+    }
+    print_rest(m)
+}
+
+fn print_rigid(m: &flexair_core::model::Model) -> Result<(), Error> {
     say!(
         "  mass {:.1} kg, reference area {:.2} m^2, chord {:.3} m, span {:.3} m; Ixx {}, Iyy {}, Izz {}, Ixz {} kg m^2",
         m.mass,
@@ -27,6 +38,10 @@ pub fn run(file: &Path, set: &SetFlags) -> Result<(), Error> {
         sci(m.inertia[(2, 2)], 4),
         sci(-m.inertia[(0, 2)], 4)
     );
+    Ok(())
+}
+
+fn print_rest(m: &flexair_core::model::Model) -> Result<(), Error> {
     say!(
         "  {} states, {} inputs, {} outputs",
         m.n_states(),

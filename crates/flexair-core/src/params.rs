@@ -702,8 +702,11 @@ enum P<'a> {
 }
 
 /// Key suffixes and their units, longest first where one ends another.
-const SUFFIXES: [(&str, &str); 15] = [
+const SUFFIXES: [(&str, &str); 18] = [
+    ("_n_s_per_m", "N s/m"),
+    ("_n_per_m", "N/m"),
     ("_kg_m2", "kg m^2"),
+    ("_kg_m", "kg m"),
     ("_deg_s", "deg/s"),
     ("_rad_s", "rad/s"),
     ("_m_s", "m/s"),

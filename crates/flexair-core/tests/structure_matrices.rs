@@ -415,3 +415,32 @@ fn bad_structure_matrices_are_located_errors() {
         a.model.notes
     );
 }
+
+#[test]
+fn the_matrices_are_named_parameters_with_units() {
+    let mut v = section(0.01);
+    let t: Mat = vec![vec![1.0, 0.3], vec![-0.2, 0.8]];
+    v = transformed(&v, &t);
+    let a = load(&v);
+    let ps = a.params();
+    let unit = |p: &str| ps.iter().find(|x| x.path == p).map(|x| x.unit.clone());
+    assert_eq!(
+        unit("structure.generalized_mass_kg[0][1]").as_deref(),
+        Some("kg")
+    );
+    assert_eq!(
+        unit("structure.generalized_stiffness_n_per_m[1][1]").as_deref(),
+        Some("N/m")
+    );
+    assert_eq!(
+        unit("structure.generalized_damping_n_s_per_m[0][0]").as_deref(),
+        Some("N s/m")
+    );
+    // Changing one off-diagonal entry breaks the symmetry: the file's rule, located.
+    let e = a
+        .with_params(&[("structure.generalized_stiffness_n_per_m[0][1]".into(), 1.0)])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("not symmetric"), "{e}");
+}

@@ -4,11 +4,12 @@ clamped model simulates with its rigid body held; trim is refused; bad matrices 
 `ConfigError`s with the field path."""
 
 import math
-import tomllib
 
 import pytest
 
 import flexair
+
+tomllib = pytest.importorskip("tomllib")
 
 
 @pytest.fixture(scope="module")

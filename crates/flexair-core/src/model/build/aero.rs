@@ -71,16 +71,20 @@ pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec, body: &Body) -> RigidAero {
         v.join(", ")
     };
     let vars = Vars { surfaces, allowed };
-    let ax = s.aero.force_axes;
+    let ax = s.aero().force_axes;
     let (f_names, f_terms): ([&str; 3], [&Vec<TermSpec>; 3]) = match ax {
-        ForceAxes::Wind | ForceAxes::Stability => {
-            (["CL", "CD", "CY"], [&s.aero.cl, &s.aero.cd, &s.aero.cy])
-        }
-        ForceAxes::Body => (["CX", "CY", "CZ"], [&s.aero.cx, &s.aero.cy, &s.aero.cz]),
+        ForceAxes::Wind | ForceAxes::Stability => (
+            ["CL", "CD", "CY"],
+            [&s.aero().cl, &s.aero().cd, &s.aero().cy],
+        ),
+        ForceAxes::Body => (
+            ["CX", "CY", "CZ"],
+            [&s.aero().cx, &s.aero().cy, &s.aero().cz],
+        ),
     };
     let unused: &[(&str, &Vec<TermSpec>)] = match ax {
-        ForceAxes::Wind | ForceAxes::Stability => &[("CX", &s.aero.cx), ("CZ", &s.aero.cz)],
-        ForceAxes::Body => &[("CL", &s.aero.cl), ("CD", &s.aero.cd)],
+        ForceAxes::Wind | ForceAxes::Stability => &[("CX", &s.aero().cx), ("CZ", &s.aero().cz)],
+        ForceAxes::Body => &[("CL", &s.aero().cl), ("CD", &s.aero().cd)],
     };
     for (n, v) in unused {
         if !v.is_empty() {
@@ -105,9 +109,9 @@ pub(super) fn build(cx: &mut Ctx, s: &AircraftSpec, body: &Body) -> RigidAero {
             coefficient(cx, &vars, f_names[2], f_terms[2]),
         ],
         [
-            coefficient(cx, &vars, "Cl", &s.aero.croll),
-            coefficient(cx, &vars, "Cm", &s.aero.cpitch),
-            coefficient(cx, &vars, "Cn", &s.aero.cyaw),
+            coefficient(cx, &vars, "Cl", &s.aero().croll),
+            coefficient(cx, &vars, "Cm", &s.aero().cpitch),
+            coefficient(cx, &vars, "Cn", &s.aero().cyaw),
         ],
     );
     RigidAero {
@@ -123,11 +127,11 @@ pub(super) fn zones(cx: &mut Ctx, s: &AircraftSpec) -> Zones {
     super::unique(
         cx,
         "aero.zones",
-        s.aero.zones.iter().map(|z| z.name.as_str()),
+        s.aero().zones.iter().map(|z| z.name.as_str()),
         &mut taken,
     );
     let mut zones = Vec::new();
-    for (i, z) in s.aero.zones.iter().enumerate() {
+    for (i, z) in s.aero().zones.iter().enumerate() {
         let p = format!("aero.zones[{i}]");
         if z.position_m.iter().any(|v| !v.is_finite()) {
             cx.err(
@@ -145,7 +149,7 @@ pub(super) fn zones(cx: &mut Ctx, s: &AircraftSpec) -> Zones {
         }
         zones.push(Zone {
             name: z.name.clone(),
-            position_b: to_body_position(s.reference.frame, z.position_m, s.mass.cg_m),
+            position_b: to_body_position(s.reference().frame, z.position_m, s.mass().cg_m),
             cl_alpha: z.cl_alpha,
             cy_beta: z.cy_beta,
             cl0: z.cl0,

@@ -21,7 +21,7 @@ pub(super) fn build(
     lay: &mut Layouts,
     notes: &mut Vec<String>,
 ) -> Stations {
-    let frame = s.reference.frame;
+    let frame = s.reference().frame;
     let mut masses = Vec::new();
     for (i, m) in s.masses.iter().enumerate() {
         let p = format!("masses[{i}]");
@@ -37,12 +37,12 @@ pub(super) fn build(
             mass: m.mass_kg,
         });
     }
-    if !s.masses.is_empty() && s.mass.mass_kg > 0.0 {
+    if !s.masses.is_empty() && s.mass().mass_kg > 0.0 {
         let total: f64 = s.masses.iter().map(|m| m.mass_kg).sum();
-        if (total - s.mass.mass_kg).abs() > 1e-6 * s.mass.mass_kg {
+        if (total - s.mass().mass_kg).abs() > 1e-6 * s.mass().mass_kg {
             notes.push(format!(
                 "the lumped masses ([[masses]]) sum to {total} kg and [mass] gives {} kg: the rigid-body motion uses [mass], the station force summation the lumped masses",
-                s.mass.mass_kg
+                s.mass().mass_kg
             ));
         }
     }
@@ -106,7 +106,7 @@ fn station(
         }
         None => Matrix3::identity(),
     };
-    let cut = to_body_position(frame, sp.position_m, s.mass.cg_m);
+    let cut = to_body_position(frame, sp.position_m, s.mass().cg_m);
     let method = match sp.method {
         spec::StationMethod::ForceSummation => {
             if !sp.mode_loads.is_empty() {

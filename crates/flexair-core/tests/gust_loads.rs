@@ -20,8 +20,11 @@ fn aircraft(text: &str) -> LoadedAircraft {
 /// A plunging rigid aircraft: body-axis CZ = CZ_alpha alpha only, no gravity, constant
 /// density: w' = -a (w + U(t)) with a = qbar S (-CZ_alpha) / (m V) for small alpha.
 fn plunge(cza: f64) -> LoadedAircraft {
-    aircraft(&format!(
-        r#"[metadata]
+    aircraft(&PLUNGE_TEXT.replace("{cza}", &cza.to_string()))
+}
+
+/// The plunge aircraft's file, `{cza}` to be replaced by CZ_alpha.
+const PLUNGE_TEXT: &str = r#"[metadata]
 name = "plunge"
 provenance = "flexair test: hand-written"
 [reference]
@@ -33,16 +36,14 @@ aero_reference_point_m = [0.0, 0.0, 0.0]
 [mass]
 mass_kg = 2000.0
 cg_m = [0.0, 0.0, 0.0]
-inertia = {{ ixx_kg_m2 = 3000.0, iyy_kg_m2 = 4000.0, izz_kg_m2 = 6000.0 }}
+inertia = { ixx_kg_m2 = 3000.0, iyy_kg_m2 = 4000.0, izz_kg_m2 = 6000.0 }
 [aero]
 force_axes = "body"
-CZ = [{{ constant = {cza}, factors = ["alpha"] }}]
+CZ = [{ constant = {cza}, factors = ["alpha"] }]
 [initial]
 altitude_m = 1000.0
 airspeed_m_s = 100.0
-"#
-    ))
-}
+"#;
 
 fn plunge_environment() -> EnvironmentSpec {
     scenario::parse_str(
@@ -466,8 +467,20 @@ fn station_extremes_and_correlated_loads_equal_an_independent_run() {
             }
             let e = &case.stations["wing_root_r"][&ch.component];
             let tol = 1e-12 * best.0.abs().max(worst.0.abs()).max(1.0);
-            assert!((e.max - best.0).abs() <= tol, "{}: {} vs {}", ch.component, e.max, best.0);
-            assert!((e.min - worst.0).abs() <= tol, "{}: {} vs {}", ch.component, e.min, worst.0);
+            assert!(
+                (e.max - best.0).abs() <= tol,
+                "{}: {} vs {}",
+                ch.component,
+                e.max,
+                best.0
+            );
+            assert!(
+                (e.min - worst.0).abs() <= tol,
+                "{}: {} vs {}",
+                ch.component,
+                e.min,
+                worst.0
+            );
             assert!((e.t_max - rows[best.1].0).abs() < 1e-12);
             assert!((e.t_min - rows[worst.1].0).abs() < 1e-12);
             for other in &channels {
@@ -485,86 +498,111 @@ fn station_extremes_and_correlated_loads_equal_an_independent_run() {
     };
     let (up, down) = (fz(&r.cases[0]), fz(&r.cases[1]));
     let one_g = op.y[channels[2].output];
-    assert!(up.1 < one_g - 1.0 && down.0 > one_g + 1.0, "{up:?} {down:?} {one_g}");
+    assert!(
+        up.1 < one_g - 1.0 && down.0 > one_g + 1.0,
+        "{up:?} {down:?} {one_g}"
+    );
 }
 
-/// Monte Carlo: the standard deviation of the wing-root shear and of nz in simulated Dryden
+/// Monte Carlo: the standard deviation of a station load and of nz in simulated Dryden
 /// turbulence (time domain, the nonlinear model) equals sigma_w A-bar of the frequency-domain
-/// analysis of the linear model, within 4 standard errors of the estimate (batch means).
+/// analysis of the linear model (B_w, D_w of the disturbance input `gust_w`), within 4
+/// standard errors of the estimate (batch means). The aircraft is the plunge model (no
+/// gravity, constant density: one first-order mode and neutral kinematic states, so the
+/// response is stationary) with a lumped mass and a station summing it.
 #[test]
 fn monte_carlo_sigma_of_a_load_equals_the_frequency_domain_sigma() {
-    use flexair_core::run::{self, SimulationJob, Start, TrimTargets};
-    use flexair_core::turbulence_loads::{Intensity, TurbulenceJob, trim_and_run};
-    let ac = aircraft(STATION_AIRCRAFT);
-    let (sigma, l) = (1.5, 300.0);
-    let env = EnvironmentSpec::default();
-    let job = TurbulenceJob {
-        spectrum: TurbulenceModel::Dryden,
+    use flexair_core::dynamics::Evaluator;
+    use flexair_core::run::{self, SimulationJob, Start};
+    use flexair_core::turbulence_loads::gust_columns;
+    let text = format!(
+        "{}[points]\npod = {{ position_m = [1.0, 4.0, 0.0] }}\n[[masses]]\npoint = \"pod\"\nmass_kg = 300.0\n[[stations]]\nname = \"pylon\"\nposition_m = [1.0, 3.0, 0.0]\npoints = [\"pod\"]\n",
+        PLUNGE_TEXT.replace("{cza}", "-5.0")
+    );
+    let ac = aircraft(&text);
+    let (sigma, l, v) = (1.5, 300.0, 100.0);
+    let env = plunge_environment();
+    let steady = run::steady_environment(&env).unwrap();
+    let mut eval = Evaluator::new(ac.model.clone());
+    eval.env = steady.steady();
+    let x0 = eval.initial_state();
+    let u0 = ac.model.initial.inputs.clone();
+    let lin = flexair_core::linearize::linearize(&mut eval, &x0, &u0).unwrap();
+    let cols = gust_columns(&lin, false);
+    assert_eq!(cols.len(), 1, "{cols:?}");
+    let channels = gust_family::station_channels(&ac.model);
+    let fz = channels
+        .iter()
+        .find(|c| c.component == "fz")
+        .unwrap()
+        .output;
+    let ss = StateSpace {
+        n: lin.n(),
+        m: lin.n_w(),
+        p: lin.p(),
+        a: &lin.a,
+        b: &lin.b_w,
+        c: &lin.c,
+        d: &lin.d_w,
+    };
+    let setup = TurbulenceSetup {
+        model: TurbulenceModel::Dryden,
         scale_length_m: l,
-        intensity: Intensity::Given(sigma),
+        component: 2,
+        airspeed: v,
         grid: FrequencyGrid {
             start_hz: 1e-4,
-            stop_hz: 20.0,
+            stop_hz: 50.0,
             n: 4000,
         },
-        ..TurbulenceJob::default()
+        columns: cols.iter().map(|(j, t, _)| (*j, *t)).collect(),
+        outputs: vec![fz, out::NZ],
+        u_sigma: sigma,
     };
-    let targets = TrimTargets::default();
-    let fd = trim_and_run(&ac.model, &env, &targets, &job).unwrap_or_else(|e| panic!("{e}"));
-    let want_fz = sigma * fd.stations["wing_root_r"]["fz"].a_bar;
-    let want_nz = sigma * fd.nz.a_bar;
-    assert!(want_fz > 0.0 && want_nz > 0.0);
-    // The same trim, then a long run in vertical Dryden turbulence of the same intensity and
-    // scale (u and v components off).
-    let op = run::trim_in(&ac.model, &targets, &run::steady_environment(&env).unwrap()).unwrap();
+    let fd = analyse(&ss, &lin.y0, &setup).unwrap();
+    let want = [sigma * fd.outputs[0].a_bar, sigma * fd.outputs[1].a_bar];
+    assert!(want[0] > 0.0 && want[1] > 0.0);
+    // A long run in vertical Dryden turbulence of the same intensity and scale.
     let (duration, dt) = (1200.0, 0.01);
     let sc = scenario::parse_str(
         "s.toml",
         &format!(
-            "[environment.turbulence]\nmodel = \"dryden\"\nseed = 7\nintensity_m_s = [0.0, 0.0, {sigma}]\nlength_m = [{l}, {l}, {l}]\nsample_interval_s = 0.002\n"
+            "[environment]\ngravity = false\n[environment.atmosphere]\nkind = \"constant\"\ndensity_kg_m3 = 1.2\nspeed_of_sound_m_s = 340.0\ntemperature_k = 288.15\n[environment.turbulence]\nmodel = \"dryden\"\nseed = 7\nintensity_m_s = [0.0, 0.0, {sigma}]\nlength_m = [{l}, {l}, {l}]\nsample_interval_s = 0.002\n"
         ),
         Format::Toml,
     )
     .unwrap()
     .spec;
-    let run_job = SimulationJob {
+    let job = SimulationJob {
         scenario: sc,
         duration: Some(duration),
         dt: Some(dt),
         solver: Some("rk4".into()),
-        start: Start::State {
-            x: op.x.clone(),
-            u: Some(op.u.clone()),
-        },
+        start: Start::Initial,
         ..Default::default()
     };
-    let channels = gust_family::station_channels(&ac.model);
-    let fz = channels.iter().find(|c| c.component == "fz").unwrap().output;
-    let p = run::prepare(&ac, &run_job).unwrap();
-    let mut samples: Vec<(f64, f64)> = Vec::new();
+    let p = run::prepare(&ac, &job).unwrap();
+    let mut samples: Vec<[f64; 2]> = Vec::new();
     p.execute::<flexair_core::Error>(
         None,
         &mut |s| {
-            samples.push((s.y[fz], s.y[out::NZ]));
+            samples.push([s.y[fz], s.y[out::NZ]]);
             Ok(())
         },
         None,
     )
     .unwrap();
-    // Batch means of the variance (10 batches of 120 s, each far longer than the correlation
-    // time L / V = 2.5 s); the mean is the trim value (a zero-mean disturbance).
+    // Batch means of the variance about the trim value (10 batches of 120 s, each far longer
+    // than the correlation time L / V = 3 s).
     let batches = 10;
     let per = samples.len() / batches;
-    for (k, (want, what)) in [(want_fz, "fz"), (want_nz, "nz")].into_iter().enumerate() {
-        let base = if k == 0 { op.y[fz] } else { op.y[out::NZ] };
+    for (k, what) in ["pylon fz", "nz"].into_iter().enumerate() {
+        let base = lin.y0[[fz, out::NZ][k]];
         let vars: Vec<f64> = (0..batches)
             .map(|b| {
-                let s = &samples[b * per..(b + 1) * per];
-                s.iter()
-                    .map(|v| {
-                        let x = if k == 0 { v.0 } else { v.1 } - base;
-                        x * x
-                    })
+                samples[b * per..(b + 1) * per]
+                    .iter()
+                    .map(|v| (v[k] - base).powi(2))
                     .sum::<f64>()
                     / per as f64
             })
@@ -577,11 +615,19 @@ fn monte_carlo_sigma_of_a_load_equals_the_frequency_domain_sigma() {
         // The standard error of sigma is se / (2 sigma).
         let se_sigma = se / (2.0 * got);
         eprintln!(
-            "{what}: Monte Carlo sigma {got:.5e} +- {se_sigma:.2e}, frequency domain {want:.5e} (ratio {:.4})",
-            got / want
+            "{what}: Monte Carlo sigma {got:.5e} +- {se_sigma:.2e}, frequency domain {:.5e} (ratio {:.4})",
+            want[k],
+            got / want[k]
         );
-        assert!((got - want).abs() < 4.0 * se_sigma + 0.01 * want, "{what}: {got} vs {want}");
-        assert!(se_sigma < 0.05 * want, "{what}: the estimate is too noisy to test ({se_sigma})");
+        assert!(
+            (got - want[k]).abs() < 4.0 * se_sigma,
+            "{what}: {got} vs {}",
+            want[k]
+        );
+        assert!(
+            se_sigma < 0.05 * want[k],
+            "{what}: the estimate is too noisy to test ({se_sigma})"
+        );
     }
 }
 

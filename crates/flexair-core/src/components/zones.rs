@@ -122,10 +122,7 @@ impl Zones {
         for ((zone, w), o) in self.zones.iter().zip(&st.zone_gust_b).zip(out.iter_mut()) {
             let lift = qs * (zone.cl0 + zone.cl_alpha * (a.alpha - w.z * inv_v));
             let side = qs * zone.cy_beta * (a.beta - w.y * inv_v);
-            *o = (
-                Vector3::new(lift * sa, side, -lift * ca),
-                zone.position_b,
-            );
+            *o = (Vector3::new(lift * sa, side, -lift * ca), zone.position_b);
         }
     }
 

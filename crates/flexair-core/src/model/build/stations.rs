@@ -145,7 +145,10 @@ fn station(
             for (j, z) in sp.zones.iter().enumerate() {
                 match zones.zones.iter().position(|d| d.name == *z) {
                     Some(k) if zone_side.contains(&k) => {
-                        cx.err(format!("{p}.zones[{j}]"), format!("zone `{z}` is listed twice"));
+                        cx.err(
+                            format!("{p}.zones[{j}]"),
+                            format!("zone `{z}` is listed twice"),
+                        );
                     }
                     Some(k) => zone_side.push(k),
                     None => {

@@ -249,7 +249,7 @@ fn print_table(r: &GustFamilyResult) -> Result<(), Error> {
         return Ok(());
     }
     say!(
-        "{:<24} {:>4} {:>14} {:>8} {:>10} {:>14} {:>8} {:>10}",
+        "{:<24} {:>4} {:>14} {:>10} {:>8} {:>14} {:>10} {:>8}",
         "station",
         "load",
         "max",
@@ -262,27 +262,17 @@ fn print_table(r: &GustFamilyResult) -> Result<(), Error> {
     for (s, comps) in &r.stations {
         for (c, e) in comps {
             say!(
-                "{:<24} {:>4} {:>14} {:>8} {:>10} {:>14} {:>8} {:>10}",
+                "{:<24} {:>4} {:>14} {:>10} {:>8} {:>14} {:>10} {:>8}",
                 s,
                 c,
                 num(e.max),
-                format!("{}{}", num(e.gradient_m_max), short(&e.sense_max)),
+                format!("{} {}", num(e.gradient_m_max), e.sense_max),
                 num(e.t_max),
                 num(e.min),
-                format!("{}{}", num(e.gradient_m_min), short(&e.sense_min)),
+                format!("{} {}", num(e.gradient_m_min), e.sense_min),
                 num(e.t_min)
             );
         }
     }
     Ok(())
-}
-
-fn short(sense: &str) -> &'static str {
-    match sense {
-        "up" => "u",
-        "down" => "d",
-        "right" => "r",
-        "left" => "l",
-        _ => "",
-    }
 }

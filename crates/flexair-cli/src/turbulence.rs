@@ -152,6 +152,9 @@ pub fn run(a: TurbulenceArgs) -> Result<(), Error> {
             .unwrap_or_default();
         crate::output::write(p, &turbulence_loads::psd_plot(&r, &title))?;
     }
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
     if a.json {
         say!(
             "{}",

@@ -128,6 +128,10 @@ pub struct TurbulenceResult {
     pub modal_check_error: Option<f64>,
     /// U_sigma used (m/s TAS).
     pub u_sigma: f64,
+    /// Eigenvalues of A with a positive real part (re, im), when the modal form was used: the
+    /// response of an unstable model is not a stationary process, and its A-bar is only that
+    /// of its frequency response.
+    pub unstable: Vec<(f64, f64)>,
 }
 
 /// The frequency-domain turbulence analysis of a linear model `ss` with trim outputs `y0`
@@ -182,8 +186,15 @@ pub fn analyse(
     // |H_y(omega)|^2 per output and frequency.
     let mut h2 = vec![vec![0.0; nf]; np];
     let check = (omegas[0] * omegas[nf - 1]).sqrt();
+    let mut unstable = Vec::new();
     let (method, check_error) = match ModalResponse::new(ss, check) {
         Ok(modal) => {
+            unstable = modal
+                .eigenvalues()
+                .iter()
+                .filter(|l| l.re > 1e-9 * l.norm().max(1.0))
+                .map(|l| (l.re, l.im))
+                .collect();
             let (n, _, p) = modal.dims();
             let mut r = vec![c64::new(0.0, 0.0); n];
             let mut g = vec![c64::new(0.0, 0.0); p];
@@ -279,6 +290,7 @@ pub fn analyse(
         method,
         modal_check_error: check_error,
         u_sigma: setup.u_sigma,
+        unstable,
     })
 }
 
@@ -371,6 +383,8 @@ pub struct TurbulenceJobResult {
     pub modal_check_error: Option<f64>,
     /// The disturbance inputs used: (name, delay in s).
     pub inputs: Vec<(String, f64)>,
+    /// Warnings (an unstable linear model).
+    pub warnings: Vec<String>,
     /// The frequencies (Hz) of the PSDs.
     #[serde(skip)]
     pub frequencies_hz: Vec<f64>,
@@ -513,6 +527,25 @@ pub fn trim_and_run(
         u_sigma,
     };
     let r = analyse(&ss, &op.y, &setup)?;
+    let mut warnings = Vec::new();
+    if !r.unstable.is_empty() {
+        let roots: Vec<String> = r
+            .unstable
+            .iter()
+            .filter(|(_, im)| *im >= 0.0)
+            .map(|(re, im)| {
+                format!(
+                    "{re:.4} {} {:.4}i 1/s",
+                    if *im < 0.0 { '-' } else { '+' },
+                    im.abs()
+                )
+            })
+            .collect();
+        warnings.push(format!(
+            "the linear model at the trim is unstable ({}): the response to turbulence is not stationary and A-bar is only that of the frequency response; close the loop (control laws) or check the aircraft",
+            roots.join(", ")
+        ));
+    }
     let mut stations: std::collections::BTreeMap<
         String,
         std::collections::BTreeMap<String, Quantity>,
@@ -545,6 +578,7 @@ pub fn trim_and_run(
         method: r.method,
         modal_check_error: r.modal_check_error,
         inputs: cols.into_iter().map(|(_, t, n)| (n, t)).collect(),
+        warnings,
         frequencies_hz: r.frequencies_hz,
         psd,
     })

@@ -659,8 +659,8 @@ fn one_g_station_loads_equal_the_masses_and_the_lift_of_the_zones() {
     let g = 9.80665;
     let g_b = [-g * theta.sin(), 0.0, g * theta.cos()];
     let (s_ref, cl_alpha_wing, cl_alpha_htp) = (60.0, 2.1, 0.8);
-    let zone_force = |cl_alpha: f64| {
-        let l = qbar * s_ref * cl_alpha * alpha;
+    let zone_force = |cl0: f64, cl_alpha: f64| {
+        let l = qbar * s_ref * (cl0 + cl_alpha * alpha);
         [l * alpha.sin(), 0.0, -l * alpha.cos()]
     };
     let cross = |a: [f64; 3], b: [f64; 3]| {
@@ -684,15 +684,15 @@ fn one_g_station_loads_equal_the_masses_and_the_lift_of_the_zones() {
             [0.0, 2.0, 0.0],
             2000.0,
             [0.0, 6.0, 0.0],
-            zone_force(cl_alpha_wing),
-            [0.5, 6.0, 0.0],
+            zone_force(0.1, cl_alpha_wing),
+            [1.71, 6.0, 0.0],
         ),
         (
             "rear_fuselage",
             [-6.0, 0.0, 0.0],
             2000.0,
             [-12.0, 0.0, -0.5],
-            zone_force(cl_alpha_htp),
+            zone_force(0.0, cl_alpha_htp),
             [-12.0, 0.0, -0.5],
         ),
     ] {

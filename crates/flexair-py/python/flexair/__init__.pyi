@@ -353,6 +353,41 @@ class Aircraft:
         environment: Mapping[str, Any] | None = None,
     ) -> LinearModel:
         """Linearize as `flexair linearize` (op=None: trim at the file's initial condition)."""
+    def gust(
+        self,
+        airspeed: float | None = None,
+        altitude: float | None = None,
+        eas: float | None = None,
+        mach: float | None = None,
+        gradients: Sequence[float] | None = None,
+        amplitude_m_s: float | None = None,
+        design: str | None = None,
+        cs25: Mapping[str, float] | None = None,
+        lateral: bool = False,
+        duration: float = 10.0,
+        dt: float = 0.001,
+        solver: str = "rk4",
+        start: float = 0.0,
+        threads: int = 0,
+        environment: Mapping[str, Any] | None = None,
+        wind_n: ArrayLike | None = None,
+    ) -> dict[str, Any]:
+        """A 1 - cosine gust family from a trim as `flexair gust --json` (stations, nz, cases)."""
+    def turbulence(
+        self,
+        airspeed: float | None = None,
+        altitude: float | None = None,
+        eas: float | None = None,
+        mach: float | None = None,
+        frequencies: tuple[float, float, int] = (0.01, 20.0, 1000),
+        u_sigma_m_s: float | None = None,
+        cs25: Mapping[str, float] | None = None,
+        lateral: bool = False,
+        scale_length_m: float = 762.0,
+        environment: Mapping[str, Any] | None = None,
+        wind_n: ArrayLike | None = None,
+    ) -> dict[str, Any]:
+        """Continuous-turbulence loads as `flexair turbulence --json` (A-bar, N0, limit loads)."""
     def simulate(
         self,
         start: OperatingPoint | ArrayLike | None = None,

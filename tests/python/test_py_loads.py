@@ -59,3 +59,25 @@ def test_bad_arguments_raise_input_errors(aircraft):
         aircraft.turbulence(cs25={"z_mo_m": 1.0})
     with pytest.raises(flexair.FlexairError, match="frequencies"):
         aircraft.turbulence(frequencies=(0.0, 10.0, 100))
+
+
+def test_station_loads_are_outputs_and_loads_of_a_simulation(aircraft):
+    op = aircraft.trim()
+    gust = {
+        "gusts": [
+            {"kind": "one_minus_cosine", "start_s": 0.1, "gradient_m": 30.0, "amplitude_m_s": 5.0}
+        ]
+    }
+    res = aircraft.simulate(start=op, duration=1.0, dt=0.002, environment=gust)
+    names = res.output_names
+    k = names.index("load.wing_root_r.mx")
+    j = res.load_names.index("load.wing_root_r.mx")
+    assert res.outputs[:, k] == pytest.approx(res.loads[:, j], rel=0, abs=0)
+    # The gust moves the wing-root bending away from its 1 g value, and back.
+    mx = res.outputs[:, k]
+    assert mx[0] == pytest.approx(op.outputs["load.wing_root_r.mx"], rel=1e-9)
+    assert abs(mx - mx[0]).max() > 1e3
+    pytest.importorskip("pandas")
+    df = res.to_pandas()
+    assert ("outputs", "load.wing_root_r.mx") in df.columns
+    assert ("loads", "load.wing_root_r.mx") in df.columns

@@ -289,12 +289,25 @@ fn check(family: &GustFamily) -> Result<(), Error> {
     Ok(())
 }
 
+/// Running extremes of one channel: (max, min, t_max, t_min) and the station's values at each.
+struct Running {
+    max: f64,
+    min: f64,
+    t_max: f64,
+    t_min: f64,
+    at_max: Vec<f64>,
+    at_min: Vec<f64>,
+}
+
+/// Finished cases of one worker, by index.
+type Done = Vec<(usize, Result<GustCase, Error>)>;
+
 struct Tracker<'a> {
     channels: &'a [Channel],
     /// For each channel: indices (into `channels`) of its station's channels.
     groups: Vec<Vec<usize>>,
     nz: usize,
-    ext: Vec<(f64, f64, f64, f64, Vec<f64>, Vec<f64>)>,
+    ext: Vec<Running>,
     nz_ext: (f64, f64, f64, f64),
     every: usize,
     k: usize,
@@ -317,15 +330,13 @@ impl<'a> Tracker<'a> {
             .collect::<Vec<_>>();
         let ext = groups
             .iter()
-            .map(|g| {
-                (
-                    f64::NEG_INFINITY,
-                    f64::INFINITY,
-                    0.0,
-                    0.0,
-                    vec![0.0; g.len()],
-                    vec![0.0; g.len()],
-                )
+            .map(|g| Running {
+                max: f64::NEG_INFINITY,
+                min: f64::INFINITY,
+                t_max: 0.0,
+                t_min: 0.0,
+                at_max: vec![0.0; g.len()],
+                at_min: vec![0.0; g.len()],
             })
             .collect();
         Self {
@@ -345,17 +356,17 @@ impl<'a> Tracker<'a> {
         for (c, ch) in self.channels.iter().enumerate() {
             let v = y[ch.output];
             let e = &mut self.ext[c];
-            if v > e.0 {
-                e.0 = v;
-                e.2 = t;
-                for (slot, &j) in e.4.iter_mut().zip(&self.groups[c]) {
+            if v > e.max {
+                e.max = v;
+                e.t_max = t;
+                for (slot, &j) in e.at_max.iter_mut().zip(&self.groups[c]) {
                     *slot = y[self.channels[j].output];
                 }
             }
-            if v < e.1 {
-                e.1 = v;
-                e.3 = t;
-                for (slot, &j) in e.5.iter_mut().zip(&self.groups[c]) {
+            if v < e.min {
+                e.min = v;
+                e.t_min = t;
+                for (slot, &j) in e.at_min.iter_mut().zip(&self.groups[c]) {
                     *slot = y[self.channels[j].output];
                 }
             }
@@ -395,12 +406,12 @@ impl<'a> Tracker<'a> {
             stations.entry(ch.station.clone()).or_default().insert(
                 ch.component.clone(),
                 Extremes {
-                    max: e.0,
-                    min: e.1,
-                    t_max: e.2,
-                    t_min: e.3,
-                    correlated_max: corr(&e.4),
-                    correlated_min: corr(&e.5),
+                    max: e.max,
+                    min: e.min,
+                    t_max: e.t_max,
+                    t_min: e.t_min,
+                    correlated_max: corr(&e.at_max),
+                    correlated_min: corr(&e.at_min),
                 },
             );
         }
@@ -541,7 +552,7 @@ pub fn run_family(
     .max(1);
     let next = AtomicUsize::new(0);
     let mut slots: Vec<Option<Result<GustCase, Error>>> = (0..jobs.len()).map(|_| None).collect();
-    let done: Result<Vec<(usize, Result<GustCase, Error>)>, Error> = std::thread::scope(|s| {
+    let done: Result<Done, Error> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads)
             .map(|_| {
                 s.spawn(|| {

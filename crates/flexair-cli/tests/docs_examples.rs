@@ -235,6 +235,8 @@ fn every_command_in_the_docs_runs_as_written() {
         "simulate",
         "flutter",
         "fit-aero",
+        "gust",
+        "turbulence",
         "log",
     ] {
         assert!(

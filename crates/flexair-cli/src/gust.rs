@@ -201,10 +201,7 @@ pub fn run(a: GustArgs) -> Result<(), Error> {
             &[(a.file.as_path(), "the aircraft file")],
         )?;
     }
-    let env_spec = match &a.scenario {
-        Some(p) => flexair_core::sim::scenario::read(p)?.spec.environment,
-        None => Default::default(),
-    };
+    let env_spec = crate::scenario::environment_spec(a.scenario.as_deref())?;
     let result = gust_family::trim_and_run(&model, &env_spec, &a.target.targets(), &fam)?;
     for (what, p) in &plots {
         write_plot(&result, what, p, &a.file)?;

@@ -1,7 +1,7 @@
 //! `flexair turbulence`: continuous-turbulence loads in the frequency domain from the linear
 //! model at a trim (docs/load-cases.md, *Continuous turbulence*).
 
-use crate::gust::{Design, parse_count_range};
+use crate::gust::Design;
 use crate::output::num;
 use crate::trimflags::TrimFlags;
 use clap::Args;
@@ -65,23 +65,20 @@ pub struct TurbulenceArgs {
 
 /// The job of the arguments.
 pub fn job(a: &TurbulenceArgs) -> Result<TurbulenceJob, Error> {
-    let parts: Vec<&str> = a.frequencies.split(':').collect();
+    let bad = || {
+        Error::invalid(
+            format!("--frequencies `{}`", a.frequencies),
+            "expected START:STOP:N (Hz, N points spaced logarithmically)",
+        )
+    };
+    let parts: Vec<&str> = a.frequencies.split(':').map(str::trim).collect();
     let grid = match parts.as_slice() {
-        [_, _, n] => {
-            let v = parse_count_range("frequencies", &a.frequencies)?;
-            let n: usize = n.trim().parse().unwrap_or(0);
-            FrequencyGrid {
-                start_hz: v[0],
-                stop_hz: v[v.len() - 1],
-                n,
-            }
-        }
-        _ => {
-            return Err(Error::invalid(
-                format!("--frequencies `{}`", a.frequencies),
-                "expected START:STOP:N (Hz)",
-            ));
-        }
+        [start, stop, n] => FrequencyGrid {
+            start_hz: start.parse().map_err(|_| bad())?,
+            stop_hz: stop.parse().map_err(|_| bad())?,
+            n: n.parse().map_err(|_| bad())?,
+        },
+        _ => return Err(bad()),
     };
     let data = [a.z_mo_m, a.mlw_kg, a.mtow_kg, a.mzfw_kg];
     let intensity = match a.u_sigma_m_s {
@@ -139,10 +136,7 @@ pub fn run(a: TurbulenceArgs) -> Result<(), Error> {
             &[(a.file.as_path(), "the aircraft file")],
         )?;
     }
-    let env_spec = match &a.scenario {
-        Some(p) => flexair_core::sim::scenario::read(p)?.spec.environment,
-        None => Default::default(),
-    };
+    let env_spec = crate::scenario::environment_spec(a.scenario.as_deref())?;
     let r = turbulence_loads::trim_and_run(&model, &env_spec, &a.target.targets(), &job)?;
     if let Some(p) = &plot {
         let title = a

@@ -99,11 +99,19 @@ pub struct TurbulenceSetup {
 pub struct OutputResult {
     /// Output index (row of the linear model).
     pub output: usize,
+    /// A-bar, N0 and the limit loads.
+    #[serde(flatten)]
+    pub quantity: Quantity,
+}
+
+/// The turbulence quantities of one output.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Quantity {
     /// A-bar: the RMS response per unit RMS gust velocity (output unit per m/s).
     pub a_bar: f64,
     /// Characteristic frequency N0 (Hz).
     pub n0_hz: f64,
-    /// The 1 g (trim) value.
+    /// The 1 g (trim) value P_1g.
     pub value_1g: f64,
     /// P_1g + U_sigma A-bar.
     pub limit_max: f64,
@@ -269,12 +277,14 @@ pub fn analyse(
         let y = y0[i];
         outputs.push(OutputResult {
             output: i,
-            a_bar,
-            n0_hz: n0,
-            value_1g: y,
-            limit_max: y + setup.u_sigma * a_bar,
-            limit_min: y - setup.u_sigma * a_bar,
-            tail_fraction: if m0 > 0.0 { tail / m0 } else { 0.0 },
+            quantity: Quantity {
+                a_bar,
+                n0_hz: n0,
+                value_1g: y,
+                limit_max: y + setup.u_sigma * a_bar,
+                limit_min: y - setup.u_sigma * a_bar,
+                tail_fraction: if m0 > 0.0 { tail / m0 } else { 0.0 },
+            },
         });
         // Per Hz: Phi per rad/s times 2 pi.
         psd.push(
@@ -332,36 +342,6 @@ impl Default for TurbulenceJob {
     }
 }
 
-/// One analysed quantity of a job's result.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Quantity {
-    /// A-bar (unit per m/s).
-    pub a_bar: f64,
-    /// N0 (Hz).
-    pub n0_hz: f64,
-    /// The 1 g value P_1g.
-    pub value_1g: f64,
-    /// P_1g + U_sigma A-bar.
-    pub limit_max: f64,
-    /// P_1g - U_sigma A-bar.
-    pub limit_min: f64,
-    /// Share of the variance in the grid's last decade.
-    pub tail_fraction: f64,
-}
-
-impl From<&OutputResult> for Quantity {
-    fn from(o: &OutputResult) -> Self {
-        Self {
-            a_bar: o.a_bar,
-            n0_hz: o.n0_hz,
-            value_1g: o.value_1g,
-            limit_max: o.limit_max,
-            limit_min: o.limit_min,
-            tail_fraction: o.tail_fraction,
-        }
-    }
-}
-
 /// The result of a job.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct TurbulenceJobResult {
@@ -401,27 +381,10 @@ pub fn cs25_intensity(
     rho: f64,
     v: f64,
 ) -> f64 {
-    use crate::components::wind::cs25;
-    let (fg, speed) = match spec {
-        None => (1.0, 1.0),
-        Some(c) => {
-            let fg = cs25::AlleviationData {
-                z_mo: c.z_mo_m,
-                mlw: c.mlw_kg,
-                mtow: c.mtow_kg,
-                mzfw: c.mzfw_kg,
-            }
-            .at(h);
-            let speed = match (c.vc_eas_m_s, c.vd_eas_m_s) {
-                (Some(vc), Some(vd)) => {
-                    cs25::speed_factor(v * (rho / crate::atmosphere::RHO0).sqrt(), vc, vd)
-                }
-                _ => 1.0,
-            };
-            (fg, speed)
-        }
-    };
-    cs25::turbulence_intensity(h, fg, speed)
+    let (fg, speed) = spec.map_or((1.0, 1.0), |c| {
+        crate::sim::environment::cs25_factors(c, h, v * (rho / crate::atmosphere::RHO0).sqrt())
+    });
+    crate::components::wind::cs25::turbulence_intensity(h, fg, speed)
 }
 
 /// The disturbance inputs of `lin` for the gust direction (vertical `gust_w.ZONE`, lateral
@@ -469,25 +432,15 @@ pub fn trim_and_run(
             message: format!("expected a non-negative turbulence intensity (m/s), found {u}"),
         });
     }
-    if let Intensity::Cs25(Some(c)) = &job.intensity {
-        // The same checks as a scenario's CS-25 gust data.
-        let spec = crate::sim::scenario::EnvironmentSpec {
-            gusts: vec![crate::sim::scenario::GustSpec {
-                kind: crate::sim::scenario::GustKind::OneMinusCosine,
-                design: Some(crate::sim::scenario::GustDesign::Cs25),
-                cs25: Some(c.clone()),
-                gradient_m: Some(50.0),
-                ..crate::gust_family::empty_gust()
-            }],
-            ..Default::default()
-        };
-        if let Some((path, message)) = crate::sim::environment::check(&spec, "").into_iter().next()
-        {
-            return Err(Error::InvalidSetting {
-                field: path.trim_start_matches("gusts[0].").to_string(),
-                message,
-            });
-        }
+    if let Intensity::Cs25(Some(c)) = &job.intensity
+        && let Some((path, message)) = crate::sim::environment::check_cs25(c, "cs25.")
+            .into_iter()
+            .next()
+    {
+        return Err(Error::InvalidSetting {
+            field: path,
+            message,
+        });
     }
     job.grid.omegas()?;
     let steady = crate::sim::environment::steady(env)?;
@@ -554,7 +507,7 @@ pub fn trim_and_run(
         stations
             .entry(c.station.clone())
             .or_default()
-            .insert(c.component.clone(), Quantity::from(o));
+            .insert(c.component.clone(), o.quantity.clone());
     }
     let psd = channels
         .iter()
@@ -570,7 +523,7 @@ pub fn trim_and_run(
         .collect();
     Ok(TurbulenceJobResult {
         stations,
-        nz: Quantity::from(&r.outputs[outputs.len() - 1]),
+        nz: r.outputs[outputs.len() - 1].quantity.clone(),
         u_sigma_m_s: u_sigma,
         airspeed_m_s: v,
         altitude_m: h,

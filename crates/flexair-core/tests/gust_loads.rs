@@ -267,7 +267,7 @@ fn a_bar_and_n0_of_a_first_order_system_match_the_closed_form() {
     let r = analyse(&ss, &[5.0], &setup).unwrap();
     let want = (tau * b * b / (a * (1.0 + a * tau))).sqrt();
     let n0 = (a / tau).sqrt() / (2.0 * PI);
-    let o = &r.outputs[0];
+    let o = &r.outputs[0].quantity;
     eprintln!("A-bar {} vs {want}; N0 {} vs {n0}", o.a_bar, o.n0_hz);
     assert!((o.a_bar - want).abs() < 1e-6 * want);
     // The omega^2 integrand decays as 1/omega^2: the grid's end at 1e4 Hz cuts about
@@ -313,18 +313,20 @@ fn zone_delays_enter_as_phase_factors() {
         outputs: vec![0],
         u_sigma: 1.0,
     };
-    let one = analyse(&ss, &[0.0], &base).unwrap().outputs[0].a_bar;
+    let one = analyse(&ss, &[0.0], &base).unwrap().outputs[0]
+        .quantity
+        .a_bar;
     assert!(one > 1e-3, "{one}");
     let mut s = base.clone();
     s.columns = vec![(0, 0.3)];
-    let delayed = analyse(&ss, &[0.0], &s).unwrap().outputs[0].a_bar;
+    let delayed = analyse(&ss, &[0.0], &s).unwrap().outputs[0].quantity.a_bar;
     assert!((delayed - one).abs() < 1e-12 * one, "{delayed} vs {one}");
     s.columns = vec![(0, 0.1), (1, 0.1)];
-    let two = analyse(&ss, &[0.0], &s).unwrap().outputs[0].a_bar;
+    let two = analyse(&ss, &[0.0], &s).unwrap().outputs[0].quantity.a_bar;
     assert!((two - 2.0 * one).abs() < 1e-9 * one);
     let (t1, t2) = (0.0, 0.15);
     s.columns = vec![(0, t1), (1, t2)];
-    let got = analyse(&ss, &[0.0], &s).unwrap().outputs[0].a_bar;
+    let got = analyse(&ss, &[0.0], &s).unwrap().outputs[0].quantity.a_bar;
     // Independent: Simpson on omega in [0, 2 pi 200] with the closed-form |G|^2.
     let n = 2_000_000;
     let wmax = 2.0 * PI * 200.0;
@@ -560,7 +562,10 @@ fn monte_carlo_sigma_of_a_load_equals_the_frequency_domain_sigma() {
         u_sigma: sigma,
     };
     let fd = analyse(&ss, &lin.y0, &setup).unwrap();
-    let want = [sigma * fd.outputs[0].a_bar, sigma * fd.outputs[1].a_bar];
+    let want = [
+        sigma * fd.outputs[0].quantity.a_bar,
+        sigma * fd.outputs[1].quantity.a_bar,
+    ];
     assert!(want[0] > 0.0 && want[1] > 0.0);
     // A long run in vertical Dryden turbulence of the same intensity and scale.
     let (duration, dt) = (1200.0, 0.01);

@@ -7,8 +7,8 @@
 //! (airspeed, altitude, heading, position) come from the start of the run ([`Start`]).
 
 use super::scenario::{
-    AtmosphereSpec, EnvironmentSpec, GustDesign, GustDirection, GustKind, GustSpec, TurbulenceKind,
-    TurbulenceSpec,
+    AtmosphereSpec, Cs25Spec, EnvironmentSpec, GustDesign, GustDirection, GustKind, GustSpec,
+    TurbulenceKind, TurbulenceSpec,
 };
 use crate::atmosphere::{AirState, AtmosphereModel, AtmosphereTable, GAMMA_AIR, R_AIR, RHO0};
 use crate::components::wind::cs25::{self, AlleviationData};
@@ -335,44 +335,7 @@ fn check_gust(p: &mut Problems, g: &GustSpec, pre: &str) {
                         at("cs25"),
                         "design = \"cs25\" needs the aircraft data `cs25 = { z_mo_m, mlw_kg, mtow_kg, mzfw_kg }`".into(),
                     )),
-                    Some(c) => {
-                        let cp = |s: &str| format!("{pre}cs25.{s}");
-                        positive(p, cp("z_mo_m"), c.z_mo_m);
-                        if c.z_mo_m.is_finite() && c.z_mo_m >= 76_200.0 {
-                            p.push((
-                                cp("z_mo_m"),
-                                format!("expected Z_mo below 76200 m (F_gz = 1 - Z_mo / 76200 m), found {}", c.z_mo_m),
-                            ));
-                        }
-                        positive(p, cp("mlw_kg"), c.mlw_kg);
-                        positive(p, cp("mtow_kg"), c.mtow_kg);
-                        positive(p, cp("mzfw_kg"), c.mzfw_kg);
-                        for (name, m) in [("mlw_kg", c.mlw_kg), ("mzfw_kg", c.mzfw_kg)] {
-                            if m > c.mtow_kg {
-                                p.push((
-                                    cp(name),
-                                    format!("expected at most MTOW ({} kg), found {m}", c.mtow_kg),
-                                ));
-                            }
-                        }
-                        match (c.vc_eas_m_s, c.vd_eas_m_s) {
-                            (None, None) => {}
-                            (Some(vc), Some(vd)) => {
-                                positive(p, cp("vc_eas_m_s"), vc);
-                                positive(p, cp("vd_eas_m_s"), vd);
-                                if !(vd > vc) {
-                                    p.push((
-                                        cp("vd_eas_m_s"),
-                                        format!("expected V_D above V_C ({vc} m/s), found {vd}"),
-                                    ));
-                                }
-                            }
-                            _ => p.push((
-                                cp("vc_eas_m_s"),
-                                "give both V_C and V_D (`vc_eas_m_s`, `vd_eas_m_s`) or neither".into(),
-                            )),
-                        }
-                    }
+                    Some(c) => cs25_data(p, c, &format!("{pre}cs25.")),
                 }
             }
         }
@@ -581,13 +544,61 @@ fn gust_speed(g: &GustSpec, start: &Start, path: &str, why: &str) -> Result<f64,
     }
 }
 
-/// The CS-25 design gust velocity (TAS, m/s) of a checked `design = "cs25"` gust for a run
-/// starting at `start` in `atm` (docs/environment.md, *Discrete gusts*).
-pub fn design_amplitude(g: &GustSpec, start: &Start, atm: &AtmosphereModel) -> Option<f64> {
-    let c = g.cs25.as_ref()?;
-    let h_gust = g.gradient_m?;
-    let h = g.altitude_m.unwrap_or(start.altitude);
-    let rho = atm.at_geometric(h).density;
+/// The problems of the CS-25 aircraft data `c` (Z_mo, the weights, V_C and V_D), paths under
+/// `prefix` (e.g. `gusts[0].cs25.`).
+fn cs25_data(p: &mut Problems, c: &Cs25Spec, prefix: &str) {
+    let cp = |s: &str| format!("{prefix}{s}");
+    positive(p, cp("z_mo_m"), c.z_mo_m);
+    if c.z_mo_m.is_finite() && c.z_mo_m >= 76_200.0 {
+        p.push((
+            cp("z_mo_m"),
+            format!(
+                "expected Z_mo below 76200 m (F_gz = 1 - Z_mo / 76200 m), found {}",
+                c.z_mo_m
+            ),
+        ));
+    }
+    positive(p, cp("mlw_kg"), c.mlw_kg);
+    positive(p, cp("mtow_kg"), c.mtow_kg);
+    positive(p, cp("mzfw_kg"), c.mzfw_kg);
+    for (name, m) in [("mlw_kg", c.mlw_kg), ("mzfw_kg", c.mzfw_kg)] {
+        if m > c.mtow_kg {
+            p.push((
+                cp(name),
+                format!("expected at most MTOW ({} kg), found {m}", c.mtow_kg),
+            ));
+        }
+    }
+    match (c.vc_eas_m_s, c.vd_eas_m_s) {
+        (None, None) => {}
+        (Some(vc), Some(vd)) => {
+            positive(p, cp("vc_eas_m_s"), vc);
+            positive(p, cp("vd_eas_m_s"), vd);
+            if !(vd > vc) {
+                p.push((
+                    cp("vd_eas_m_s"),
+                    format!("expected V_D above V_C ({vc} m/s), found {vd}"),
+                ));
+            }
+        }
+        _ => p.push((
+            cp("vc_eas_m_s"),
+            "give both V_C and V_D (`vc_eas_m_s`, `vd_eas_m_s`) or neither".into(),
+        )),
+    }
+}
+
+/// [`cs25_data`] alone: the checks of CS-25 aircraft data given outside a gust (the turbulence
+/// intensity of `flexair turbulence`), paths under `prefix`.
+pub fn check_cs25(c: &Cs25Spec, prefix: &str) -> Problems {
+    let mut p = Problems::new();
+    cs25_data(&mut p, c, prefix);
+    p
+}
+
+/// F_g at altitude `h` (m) and the V_C-V_D speed factor at equivalent airspeed `v_eas` (m/s) of
+/// the CS-25 data `c` (the speed factor is 1 without both V_C and V_D).
+pub fn cs25_factors(c: &Cs25Spec, h: f64, v_eas: f64) -> (f64, f64) {
     let fg = AlleviationData {
         z_mo: c.z_mo_m,
         mlw: c.mlw_kg,
@@ -596,12 +607,21 @@ pub fn design_amplitude(g: &GustSpec, start: &Start, atm: &AtmosphereModel) -> O
     }
     .at(h);
     let speed = match (c.vc_eas_m_s, c.vd_eas_m_s) {
-        (Some(vc), Some(vd)) => {
-            let v_eas = g.airspeed_m_s.unwrap_or(start.airspeed) * (rho / RHO0).sqrt();
-            cs25::speed_factor(v_eas, vc, vd)
-        }
+        (Some(vc), Some(vd)) => cs25::speed_factor(v_eas, vc, vd),
         _ => 1.0,
     };
+    (fg, speed)
+}
+
+/// The CS-25 design gust velocity (TAS, m/s) of a checked `design = "cs25"` gust for a run
+/// starting at `start` in `atm` (docs/environment.md, *Discrete gusts*).
+pub fn design_amplitude(g: &GustSpec, start: &Start, atm: &AtmosphereModel) -> Option<f64> {
+    let c = g.cs25.as_ref()?;
+    let h_gust = g.gradient_m?;
+    let h = g.altitude_m.unwrap_or(start.altitude);
+    let rho = atm.at_geometric(h).density;
+    let v_eas = g.airspeed_m_s.unwrap_or(start.airspeed) * (rho / RHO0).sqrt();
+    let (fg, speed) = cs25_factors(c, h, v_eas);
     Some(cs25::design_velocity_eas(h_gust, h, fg, speed) * (RHO0 / rho).sqrt())
 }
 

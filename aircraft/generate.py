@@ -837,7 +837,113 @@ def point_definitions(st, cg):
     for name, y in ENGINE_Y.items():
         p = engine_cg(st.x_le0, y)
         pts[name] = dict(pos=np.array([p[0], 0.0, p[2]]), kind="engine_pair", right=p)
+    for name, g in mass_groups(st).items():
+        if g["mirror_of"]:
+            pts[name] = dict(pos=g["pos"], kind="mirror", of=g["mirror_of"], mass=g["mass"])
+        else:
+            pts[name] = dict(pos=g["pos"], kind="group", nodes=g["nodes"], mass=g["mass"])
     return dict(sorted(pts.items()))
+
+
+# ---------------------------------------------------------------------------------------------
+# Lumped masses for the loads model (force summation at the monitoring stations)
+# ---------------------------------------------------------------------------------------------
+
+MID_WING_FRACTION = 0.5  # the mid-wing station: the wing node nearest half the semispan
+FUS_NOSE_END = 16.0  # m aft of the nose: end of the nose group
+FUS_TAIL_START = 50.0  # m aft of the nose: start of the tail-cone group
+WING_GROUP_BREAKS = (8.0, None, 23.0)  # span stations (m) of the group breaks; None = mid wing
+
+
+def mid_wing_y(st):
+    """Span station (m) of the mid-wing station: the right-wing node nearest half the semispan."""
+    ys = [st.pos[n][1] for n in st.member_nodes["wing_right"]]
+    return min(ys, key=lambda y: abs(y - MID_WING_FRACTION * WG["s"]))
+
+
+def fuselage_cut_xs(st):
+    """Station (m aft of the nose) of the fuselage cut at the wing: halfway between the
+    fuselage node at the wing's elastic-axis root and the next node aft."""
+    xs = sorted(-st.pos[n][0] for n in st.member_nodes["fuselage"])
+    k = int(np.argmin([abs(x - st.x_ea_root) for x in xs]))
+    return 0.5 * (xs[k] + xs[k + 1])
+
+
+def node_mass(st, n):
+    """Translational mass and centre of mass (construction frame) of node n's 6x6 mass matrix
+    (point masses attached with offsets d give M[0:3, 3:6] = -[m d x])."""
+    mm = st.mass[n]
+    m = mm[0, 0]
+    if m <= 0.0:
+        return 0.0, st.pos[n].copy()
+    sk = -mm[0:3, 3:6]
+    first = np.array([sk[2, 1], sk[0, 2], sk[1, 0]])
+    return m, st.pos[n] + first / m
+
+
+def mass_groups(st):
+    """Partition of the beam model's nodes into lumped masses: name -> nodes, mass, centre of
+    mass (relative to nothing: construction frame) and, for left-side groups, the right-side
+    group they mirror. Breaks at the monitoring stations' cuts, so that every lumped mass lies
+    wholly on one side of every cut: the 1 g loads of the stations are then exact for the
+    beam model's mass distribution (a cut node's mass counts inboard / forward)."""
+    y_mid = mid_wing_y(st)
+    xs_cut = fuselage_cut_xs(st)
+    groups = {}
+
+    def add(name, nodes, mirror_of=None):
+        ms = [node_mass(st, n) for n in nodes]
+        m = sum(a for a, _ in ms)
+        require(m > 0.0, f"lumped mass {name} is empty")
+        c = sum(a * p for a, p in ms) / m
+        groups[name] = dict(nodes=list(nodes), mass=m, pos=c, mirror_of=mirror_of)
+
+    fus = st.member_nodes["fuselage"]
+    xs = lambda n: -st.pos[n][0]
+    add("mass_fus_nose", [n for n in fus if xs(n) < FUS_NOSE_END])
+    add("mass_fus_fwd", [n for n in fus if FUS_NOSE_END <= xs(n) < xs_cut])
+    add("mass_fus_aft", [n for n in fus if xs_cut <= xs(n) < FUS_TAIL_START])
+    add("mass_fus_tail", [n for n in fus if xs(n) >= FUS_TAIL_START])
+    wr, wl = st.member_nodes["wing_right"], st.member_nodes["wing_left"]
+    add("mass_wing_centre", [wr[0]] + [n for n in wr[1:] + wl[1:] if abs(st.pos[n][1]) <= FUS_R + 1e-9])
+    breaks = [FUS_R] + [y_mid if b is None else b for b in WING_GROUP_BREAKS] + [WG["s"] + 1.0]
+    for i, (lo, hi) in enumerate(zip(breaks[:-1], breaks[1:]), start=1):
+        for side, nodes in (("r", wr[1:]), ("l", wl[1:])):
+            sel = [n for n in nodes if lo + 1e-9 < abs(st.pos[n][1]) <= hi + 1e-9]
+            add(f"mass_wing_{side}_{i}", sel, None if side == "r" else f"mass_wing_r_{i}")
+    hr, hl = st.member_nodes["htail_right"], st.member_nodes["htail_left"]
+    add("mass_htp_centre", [hr[0]])
+    half = 0.5 * HG["s"]
+    for i, (lo, hi) in enumerate(((0.0, half), (half, HG["s"] + 1.0)), start=1):
+        for side, nodes in (("r", hr[1:]), ("l", hl[1:])):
+            sel = [n for n in nodes if lo + 1e-9 < abs(st.pos[n][1]) <= hi + 1e-9]
+            add(f"mass_htp_{side}_{i}", sel, None if side == "r" else f"mass_htp_r_{i}")
+    vn = st.member_nodes["vtail"]
+    zroot = st.pos[vn[0]][2]
+    add("mass_fin_1", [n for n in vn if zroot - st.pos[n][2] <= 0.5 * VG["s"] + 1e-9])
+    add("mass_fin_2", [n for n in vn if zroot - st.pos[n][2] > 0.5 * VG["s"] + 1e-9])
+    # a partition of all nodes, with the model's mass; the left groups mirror the right ones
+    used = sorted(n for g in groups.values() for n in g["nodes"])
+    require(used == list(range(len(st.pos))), "lumped masses: the groups must partition the nodes")
+    total = sum(g["mass"] for g in groups.values())
+    require(abs(total - MASS_TOTAL) < 1e-9 * MASS_TOTAL, f"lumped masses sum to {total} kg")
+    for g in groups.values():
+        if g["mirror_of"]:
+            r = groups[g["mirror_of"]]
+            require(abs(g["mass"] - r["mass"]) < 1e-9 * r["mass"]
+                    and np.max(np.abs(g["pos"] - r["pos"] * MIRROR_SIGN[:3])) < 1e-9,
+                    f"{g['mirror_of']} and its mirror differ")
+    return groups
+
+
+def group_shape(st, nodes, q):
+    """Translation and rotation of a lumped mass in mode q: the mass-weighted means of its
+    nodes (translation from the nodes' 6x6 mass matrices, so that m_g phi_g is the group's
+    share of the modal momentum and the inertial force of the elastic motion is exact)."""
+    m = sum(st.mass[n][0, 0] for n in nodes)
+    tr = sum(st.mass[n][0:3, :] @ q[6 * n:6 * n + 6] for n in nodes) / m
+    rot = sum(st.mass[n][0, 0] * q[6 * n + 3:6 * n + 6] for n in nodes) / m
+    return tr, rot
 
 
 def point_shape(st, pt, q, sym, pts):
@@ -851,6 +957,14 @@ def point_shape(st, pt, q, sym, pts):
         return tr, rot
     if pt["kind"] == "wing_right":
         return section_motion(st, "wing_right", lambda p: p[1], pt["pos"], q)
+    if pt["kind"] == "group":
+        tr, rot = group_shape(st, pt["nodes"], q)
+        if pt["pos"][1] == 0.0 or abs(pt["pos"][1]) < 1e-9:  # on the plane of symmetry
+            if sym == "sym":
+                tr[1] = 0.0; rot[0] = 0.0; rot[2] = 0.0
+            else:
+                tr[0] = 0.0; tr[2] = 0.0; rot[1] = 0.0
+        return tr, rot
     if pt["kind"] == "mirror":
         tr, rot = point_shape(st, pts[pt["of"]], q, sym, pts)
         s = 1.0 if sym == "sym" else -1.0
@@ -984,7 +1098,24 @@ def build_strips(st, cg, mach, alpha0, cl_trim_wing):
     area = sum(s.csch * s.width for s in wing)
     for s in wing:
         s.lift_trim = cl_trim_wing * WING["S"] * s.csch / area  # (cl c) at trim, m
+    y_mid = mid_wing_y(st)
+    for sp in strips:
+        sp.zone = zone_of_strip(sp, y_mid)
     return strips, aero
+
+
+ZONES = ["wing_in_r", "wing_out_r", "wing_in_l", "wing_out_l", "htp_r", "htp_l", "fin"]
+
+
+def zone_of_strip(sp, y_mid):
+    """The aerodynamic zone of a strip: the wing inboard / outboard of the mid-wing station (by
+    the strip's centre), each horizontal-tail half, the fin."""
+    if sp.kind.startswith("wing"):
+        side = sp.kind.split("_")[1][0]
+        return f"wing_{'in' if sp.eta * WG['s'] <= y_mid else 'out'}_{side}"
+    if sp.kind.startswith("htail"):
+        return f"htp_{sp.kind.split('_')[1][0]}"
+    return "fin"
 
 
 def strip_delta_alpha(sp, col, b_ref, surfaces, downwash, sidewash):
@@ -1009,6 +1140,29 @@ def strip_delta_alpha(sp, col, b_ref, surfaces, downwash, sidewash):
         if not (lo <= sp.eta <= hi):
             return 0.0
         return sf["tau"] * sf["strips"][sp.kind]
+    raise KeyError(col)
+
+
+def gust_delta_alpha(sp, col, downwash, sidewash):
+    """Local angle-of-attack change of strip `sp` per unit gust angle of column `col`.
+
+    A vertical gust of angle alpha_g = -w_g,z/V changes the air-relative velocity by
+    V alpha_g along body z (unlike alpha, which turns the whole velocity), so the strip with
+    normal n sees -n_z alpha_g; a lateral gust beta_g = -w_g,y/V gives -n_y beta_g. Only the
+    strips of the column's zone are loaded. The horizontal tail's vertical gust carries the
+    (1 - d eps/d alpha) factor of the wing's downwash and the fin's lateral gust the sidewash
+    factor, as the alpha and beta columns do: the wing's downwash of its own gust lift is
+    convected to the tail in the time the tail takes to reach the gust, so it arrives with the
+    tail's delayed gust (the quasi-steady approximation); with these factors a uniform gust
+    acts on every strip as a change of alpha (or beta) does."""
+    kind, _, zone = col.partition(".")
+    if sp.zone != zone:
+        return 0.0
+    n = sp.n
+    if kind == "gust_w":
+        return -n[2] * (1 - downwash if sp.kind.startswith("htail") else 1.0)
+    if kind == "gust_v":
+        return -n[1] * (sidewash if sp.kind == "fin" else 1.0)
     raise KeyError(col)
 
 
@@ -1041,7 +1195,7 @@ def k_antisymmetric(aspect):
 
 
 def strip_matrices(strips, rows, cols, modes, b_ref, surfaces, downwash, sidewash, v_hat,
-                   kinds=None, anti_cols=()):
+                   kinds=None, anti_cols=(), zone=None):
     """Strip-theory quasi-steady matrices A0, A1 (rows x cols), Q = qbar (A0 xi + b/V A1 xi').
 
     Circulatory lift of a strip: qbar a c_schrenk dy * dalpha along the lift direction (normal
@@ -1049,7 +1203,10 @@ def strip_matrices(strips, rows, cols, modes, b_ref, surfaces, downwash, sidewas
     three-quarter chord (Pistolesi / Weissinger quasi-steady rule). Non-circulatory (Theodorsen)
     pitch-rate lift pi rho b^2 V theta' at the three-quarter chord is added to A1. Columns in
     `anti_cols` load the wing and the horizontal tail antisymmetrically; their circulatory lift
-    is reduced by the lifting-line factor k_antisymmetric."""
+    is reduced by the lifting-line factor k_antisymmetric. `zone` keeps only the strips of one
+    aerodynamic zone. Gust columns `gust_w.ZONE` (alpha_g = -w_g,z/V) and `gust_v.ZONE`
+    (beta_g = -w_g,y/V) load the strips of their zone only (see gust_delta_alpha); they take A0
+    only (the time domain has no gust rates)."""
     k_anti = {"wing": k_antisymmetric(WG["A"]), "htail": k_antisymmetric(HG["A"]), "fin": 1.0}
     A0 = np.zeros((len(rows), len(cols)))
     A1 = np.zeros((len(rows), len(cols)))
@@ -1069,6 +1226,8 @@ def strip_matrices(strips, rows, cols, modes, b_ref, surfaces, downwash, sidewas
     for sp in strips:
         if kinds is not None and not any(sp.kind.startswith(k) for k in kinds):
             continue
+        if zone is not None and sp.zone != zone:
+            continue
         lift_sym = sp.a * sp.csch * sp.width * sp.weight  # per qbar per rad
         lift_anti = lift_sym * k_anti[sp.kind.split("_")[0]]
         pq = proj(sp, sp.r_q, getattr(sp, "phi_q", None), sp.n_lift)
@@ -1083,6 +1242,8 @@ def strip_matrices(strips, rows, cols, modes, b_ref, surfaces, downwash, sidewas
                 A1[:, j] += lift * da1 * pq
                 bs = 0.5 * sp.chord
                 A1[:, j] += 2 * math.pi * bs * bs * sp.width * sp.weight / b_ref * da0 * pt
+            elif col.startswith("gust_"):
+                A0[:, j] += lift * gust_delta_alpha(sp, col, downwash, sidewash) * pq
             else:
                 A0[:, j] += lift * strip_delta_alpha(sp, col, b_ref, surfaces, downwash, sidewash) * pq
     return A0, A1
@@ -1492,6 +1653,8 @@ class FlexModel:
                     xi.append(om["pqr".index(cname[0])] * bref / vt); xid.append(0.0)
                 elif cname in self.surfaces:
                     xi.append(u.get(cname, 0.0)); xid.append(0.0)
+                elif cname.startswith("gust_"):  # no gusts in the generator's checks
+                    xi.append(0.0); xid.append(0.0)
                 else:
                     k = self.mode_names.index(cname)
                     xi.append(eta[k]); xid.append(etad[k])
@@ -1682,6 +1845,7 @@ def build_model():
                 modes_all=modes_all, kept=kept, pts=pts, thrust_z=thrust_z, lin_trim=(alpha, de, T))
     strip_shapes(st, strips, kept)
     info["strips"] = strips
+    info["loads"] = loads_model(info)
     return info
 
 
@@ -1692,24 +1856,144 @@ def build_gaf(info):
     v_hat = np.array([math.cos(alpha), 0.0, math.sin(alpha)])
     names = [m["name"] for m in kept]
     rows = RIGID_ROWS + names
-    cols = RIGID_COLS + SURFACE_NAMES + names
-    anti = ["beta", "p_nd", "r_nd", "aileron", "rudder"] + [m["name"] for m in kept if m["sym"] == "anti"]
+    gust = [f"gust_{a}.{z}" for z in ZONES for a in ("w", "v")]
+    cols = RIGID_COLS + SURFACE_NAMES + names + gust
+    anti = (["beta", "p_nd", "r_nd", "aileron", "rudder"] + [m["name"] for m in kept if m["sym"] == "anti"]
+            + [c for c in gust if c.startswith("gust_v")])
     A0, A1 = strip_matrices(strips, rows, cols, kept, b_ref, surface_defs(), d["dwash"],
                             d["sidewash"], v_hat, anti_cols=anti)
     sym_of = {m["name"]: m["sym"] == "sym" for m in kept}
     parity_r = [(r in SYM_ROWS) if r in RIGID_ROWS else sym_of[r] for r in rows]
-    parity_c = [(c in SYM_COLS) if c in RIGID_COLS + SURFACE_NAMES else sym_of[c] for c in cols]
+    parity_c = [(c in SYM_COLS) if c in RIGID_COLS + SURFACE_NAMES else sym_of.get(c) for c in cols]
     scale0 = np.max(np.abs(A0))
     scale1 = np.max(np.abs(A1))
     for i, r in enumerate(rows):
         for j, c in enumerate(cols):
-            if r in RIGID_ROWS and c in RIGID_COLS + SURFACE_NAMES:
-                A0[i, j] = A1[i, j] = 0.0  # the RR part lives in the coefficient build-up
+            if r in RIGID_ROWS and (c in RIGID_COLS + SURFACE_NAMES or c in gust):
+                # the RR part lives in the coefficient build-up; the gust columns' rigid rows
+                # are the zones' cl_alpha and cy_beta
+                A0[i, j] = A1[i, j] = 0.0
+            elif c in gust:
+                continue
             elif parity_r[i] != parity_c[j]:
                 require(abs(A0[i, j]) < 1e-9 * scale0 and abs(A1[i, j]) < 1e-9 * scale1,
                         f"GAF symmetry violated at ({r}, {c})")
                 A0[i, j] = A1[i, j] = 0.0
+    # a one-sided zone loads symmetric and antisymmetric modes; its mirror zone loads them with
+    # the parity of the row (a lateral gust also changes sign in the mirror): enforce exactly
+    for z_r in ("wing_in_r", "wing_out_r", "htp_r"):
+        z_l = z_r[:-1] + "l"
+        for a in ("w", "v"):
+            jr, jl = cols.index(f"gust_{a}.{z_r}"), cols.index(f"gust_{a}.{z_l}")
+            sign = np.array([1.0 if p else -1.0 for p in parity_r]) * (1.0 if a == "w" else -1.0)
+            require(np.max(np.abs(A0[:, jl] - sign * A0[:, jr])) < 1e-9 * scale0,
+                    f"gust columns of {z_r} and {z_l} are not mirror images")
+            A0[:, jl] = sign * A0[:, jr]
     return dict(rows=rows, cols=cols, A0=A0, A1=A1, b_ref=b_ref)
+
+
+# ---------------------------------------------------------------------------------------------
+# Loads model: aerodynamic zones, lumped masses, monitoring stations
+# ---------------------------------------------------------------------------------------------
+
+
+def axes_along(e):
+    """Station axes [roll, pitch, yaw] (deg, 3-2-1, relative to the body axes) whose y axis is
+    the unit vector e and whose x axis is horizontal: C_bs = R_z(yaw) R_x(roll) has the column
+    y_s = (-sin(yaw) cos(roll), cos(yaw) cos(roll), sin(roll))."""
+    e = np.asarray(e, float) / np.linalg.norm(e)
+    roll, yaw = math.asin(e[2]), math.atan2(-e[0], e[1])
+    cz, sz, cx, sx = math.cos(yaw), math.sin(yaw), math.cos(roll), math.sin(roll)
+    c_bs = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]]) @ \
+        np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
+    require(np.max(np.abs(c_bs[:, 1] - e)) < 1e-12, "station axes")
+    return [roll / DEG, 0.0, yaw / DEG], c_bs
+
+
+def loads_model(info):
+    """Aerodynamic zones (for gust penetration and the station sums), the lumped masses and the
+    monitoring stations of the example (docs/loads.md)."""
+    st, strips, d, cg, pts = info["st"], info["strips"], info["d"], info["cg"], info["pts"]
+    a0 = info["flight"]["alpha"]
+    v_hat = np.array([math.cos(a0), 0.0, math.sin(a0)])
+    lift_dir = np.array([math.sin(a0), 0.0, -math.cos(a0)])
+    S, c = WING["S"], WG["mac"]
+    b_ref = c / 2
+    surf = surface_defs()
+    cl0_wb = d["CLa_wb"] * (-WING["alpha0"])
+    cl0_t = d["CL0"] - cl0_wb
+    raw = {}
+    for z in ZONES:
+        A, _ = strip_matrices(strips, RIGID_ROWS, ["alpha", "beta"], [], b_ref, surf, d["dwash"],
+                              d["sidewash"], v_hat, anti_cols=("beta",), zone=z)
+        group = [sp for sp in strips if sp.zone == z]
+        w = np.array([sp.a * sp.csch * sp.width * sp.weight for sp in group])
+        pos = sum(wi * sp.r_q for wi, sp in zip(w, group)) / np.sum(w)
+        raw[z] = dict(cl=np.dot(A[0:3, 0], lift_dir) / S, cy=A[1, 1] / S, pos=pos)
+    wing_strip_cla = sum(raw[z]["cl"] for z in ZONES if z.startswith("wing"))
+    zones = []
+    for z in ZONES:
+        r = raw[z]
+        if z.startswith("wing"):
+            # the wing strips carry the wing-body lift slope of the build-up (the handbook value,
+            # with the fuselage carry-over); their dihedral and alpha projections make the strip
+            # sum differ slightly, so their shares scale to it
+            share = r["cl"] / wing_strip_cla
+            cla, cl0 = d["CLa_wb"] * share, cl0_wb * share
+        elif z.startswith("htp"):
+            cla, cl0 = r["cl"], cl0_t * r["cl"] / d["CLa_t"]
+        else:
+            cla, cl0 = 0.0, 0.0
+        zones.append(dict(name=z, position_m=clean_vec(r["pos"], 1e-12), cl_alpha=cla,
+                          cy_beta=r["cy"], cl0=cl0))
+    require(abs(sum(zz["cl_alpha"] for zz in zones) - d["CLa"]) < 1e-9 * d["CLa"], "zone lift slopes")
+    require(abs(sum(zz["cl0"] for zz in zones) - d["CL0"]) < 1e-9 * abs(d["CL0"]), "zone CL0 shares")
+    cm_of = lambda zs: sum(zz["cl_alpha"] * (zz["position_m"][2] * lift_dir[0] - zz["position_m"][0] * lift_dir[2])
+                           for zz in zs) / c
+    # The strips put the exposed wing's lift further aft than the build-up's handbook wing-body
+    # aerodynamic centre (H_AC_WB). The wing zones move forward together by dx so that their
+    # lift acts where the build-up's does: the zones' Cm_alpha is then the build-up's without
+    # the fuselage's (Munk) moment, which has no lift to carry, and a uniform gust pitches the
+    # aircraft as a change of alpha does up to that moment.
+    cma_strips = cm_of(zones)
+    target = d["Cma"] - d["Cma_fus"]
+    wing = [zz for zz in zones if zz["name"].startswith("wing")]
+    dx = (target - cma_strips) * c / (-lift_dir[2] * sum(zz["cl_alpha"] for zz in wing))
+    for zz in wing:
+        zz["position_m"] = [zz["position_m"][0] + dx] + list(zz["position_m"][1:])
+    cma_z = cm_of(zones)
+    require(abs(cma_z - target) < 1e-9 * abs(target), "zone pitching moment")
+    cyb_z = sum(zz["cy_beta"] for zz in zones)
+    masses = [dict(point=n, mass_kg=p["mass"]) for n, p in pts.items() if "mass" in p]
+    # stations
+    wr = st.member_nodes["wing_right"]
+    y_mid = mid_wing_y(st)
+    n_root = min(wr, key=lambda n: abs(st.pos[n][1] - FUS_R))
+    n_mid = min(wr, key=lambda n: abs(st.pos[n][1] - y_mid))
+    e_wing = st.pos[wr[-1]] - st.pos[n_root]
+    hr = st.member_nodes["htail_right"]
+    e_htp = st.pos[hr[-1]] - st.pos[hr[0]]
+    wing_axes, _ = axes_along(e_wing)
+    htp_axes, _ = axes_along(e_htp)
+    wing_groups = lambda ks: [f"mass_wing_r_{k}" for k in ks]
+    aft = ["mass_fus_aft", "mass_fus_tail", "mass_htp_centre", "mass_htp_r_1", "mass_htp_r_2",
+           "mass_htp_l_1", "mass_htp_l_2", "mass_fin_1", "mass_fin_2"]
+    stations = [
+        dict(name="wing_root_r", position_m=clean_vec(st.pos[n_root] - cg, 1e-12), axes_deg=wing_axes,
+             points=wing_groups([1, 2, 3, 4]), zones=["wing_in_r", "wing_out_r"]),
+        dict(name="wing_mid_r", position_m=clean_vec(st.pos[n_mid] - cg, 1e-12), axes_deg=wing_axes,
+             points=wing_groups([3, 4]), zones=["wing_out_r"]),
+        dict(name="htp_root_r", position_m=clean_vec(st.pos[hr[0]] - cg, 1e-12), axes_deg=htp_axes,
+             points=["mass_htp_r_1", "mass_htp_r_2"], zones=["htp_r"]),
+        dict(name="fuselage_wing", position_m=clean_vec(np.array([-fuselage_cut_xs(st), 0.0, 0.0]) - cg, 1e-12),
+             points=aft, zones=["htp_r", "htp_l", "fin"]),
+    ]
+    for sta in stations:
+        for n in sta["points"]:
+            require(n in pts and "mass" in pts[n], f"station {sta['name']}: {n} is not a lumped mass")
+    return dict(zones=zones, masses=masses, stations=stations, cma_zones=cma_z, cyb_zones=cyb_z,
+                cma_strips=cma_strips, dx_wing=dx,
+                y_mid=y_mid, xs_cut=fuselage_cut_xs(st))
 
 
 def build_spec(info, gaf, trim_flex=None, trim_rigid=None, flexible=True):
@@ -1811,6 +2095,8 @@ def build_spec(info, gaf, trim_flex=None, trim_rigid=None, flexible=True):
     }
     if flexible:
         spec["modes"] = modes
+    lm = info["loads"]
+    aero["zones"] = lm["zones"]
     spec.update({"surfaces": surfaces, "engines": engines, "sensors": sensors, "aero": aero})
     if flexible:
         spec["gaf"] = {
@@ -1820,6 +2106,8 @@ def build_spec(info, gaf, trim_flex=None, trim_rigid=None, flexible=True):
             "quasi_steady": {"a0": [[float(v) for v in r] for r in gaf["A0"]],
                              "a1": [[float(v) for v in r] for r in gaf["A1"]]},
         }
+    spec["masses"] = lm["masses"]
+    spec["stations"] = lm["stations"]
     spec["initial"] = initial
     return rounded(spec)
 
@@ -2378,6 +2666,11 @@ the CG (30 % MAC). Ixz = +integral(x z dm) (JSBSim convention).
 Controls: elevator trailing edge down > 0 (nose down); aileron: right trailing edge up > 0
 (right wing down, Cl > 0); rudder trailing edge left > 0 (side force right, nose left);
 one shared throttle (0..1) for both engine pairs.
+Loads model: aerodynamic zones [[aero.zones]] (wing inboard / outboard per side, each
+horizontal-tail half, fin; gust penetration and the station sums), lumped masses [[masses]]
+(groups of the beam model's nodes at the mass_* points, summing to the aircraft's mass) and
+four force-summation stations [[stations]]: wing_root_r, wing_mid_r (axes along the elastic
+axis: mx bending, my torsion), htp_root_r, fuselage_wing (aft of the wing box, body axes).
 Engines: engine_inner / engine_outer each model a symmetric PAIR (2 x 151 kN) acting at the
 centre-plane point with the pair's x and z; their mode shapes are the right engine's x/z
 translation and pitch rotation for symmetric modes and zero for antisymmetric ones.
@@ -2388,8 +2681,8 @@ Modes: free-free 3-D beam FE (mean axes), eta scaled so that the largest nodal t
 the mode is 1 m (shapes in m and rad per unit eta; generalized masses in kg); structural
 damping ratio 0.02. GAF: quasi-steady strip theory, Q = qbar (A0 xi + b/V A1 xi'), rows
 fx fy fz (N, body) mx my mz (N m, about the CG) and modes, columns alpha beta p_nd q_nd r_nd,
-surfaces (rad) and modes; rigid rows x rigid/control columns are zero (that part is the
-coefficient build-up). Lift at zero alpha (CL0) is not a GAF input, so the static eta of a trim
+surfaces (rad), modes and the zones' gust angles gust_w.ZONE, gust_v.ZONE (A0 only); rigid
+rows x rigid/control/gust columns are zero (that part is the coefficient build-up and the zones). Lift at zero alpha (CL0) is not a GAF input, so the static eta of a trim
 reflects only the alpha-, control- and rate-proportional air loads and the thrust.
 """
 
@@ -2549,6 +2842,92 @@ def report(r):
     return "\n".join(L)
 
 
+def station_loads_1g(spec, trim, qbar):
+    """Station loads (station axes) in a level 1 g trim from the spec's numbers: the lumped
+    masses' weights at their deflected positions and the zones' lift (docs/loads.md)."""
+    alpha, theta = trim["alpha"], trim["alpha"]
+    g_b = G0 * np.array([-math.sin(theta), 0.0, math.cos(theta)])
+    names = [md["name"] for md in spec.get("modes", [])]
+    eta = dict(zip(names, trim["eta"])) if names else {}
+    S = spec["reference"]["area_m2"]
+    mass = {m["point"]: m["mass_kg"] for m in spec["masses"]}
+    zones = {z["name"]: z for z in spec["aero"]["zones"]}
+    out = {}
+    for sta in spec["stations"]:
+        c = np.array(sta["position_m"])
+        F, M = np.zeros(3), np.zeros(3)
+        for p in sta["points"]:
+            r = np.array(spec["points"][p]["position_m"], float)
+            for md in spec.get("modes", []):
+                r = r + np.array(md["shapes"][p]["translation"]) * eta[md["name"]]
+            f = mass[p] * g_b
+            F += f
+            M += np.cross(r - c, f)
+        for zn in sta["zones"]:
+            z = zones[zn]
+            lift = qbar * S * (z["cl0"] + z["cl_alpha"] * alpha)
+            f = np.array([lift * math.sin(alpha), 0.0, -lift * math.cos(alpha)])
+            F += f
+            M += np.cross(np.array(z["position_m"]) - c, f)
+        roll, pitch, yaw = [a * DEG for a in sta.get("axes_deg", [0.0, 0.0, 0.0])]
+        rz = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]])
+        ry = np.array([[math.cos(pitch), 0, math.sin(pitch)], [0, 1, 0], [-math.sin(pitch), 0, math.cos(pitch)]])
+        rx = np.array([[1, 0, 0], [0, math.cos(roll), -math.sin(roll)], [0, math.sin(roll), math.cos(roll)]])
+        c_bs = rz @ ry @ rx
+        out[sta["name"]] = (c_bs.T @ F, c_bs.T @ M)
+    return out
+
+
+def loads_report(r):
+    L = []
+    info, d = r["info"], r["info"]["d"]
+    lm, sf = info["loads"], r["spec_flex"]
+    L.append("### Loads model: aerodynamic zones, lumped masses, monitoring stations")
+    L.append("")
+    L.append("Zones (`[[aero.zones]]`; position = the lift-weighted quarter-chord centroid of the zone's strips, "
+             f"the wing zones moved {lm['dx_wing']:+.3f} m in x (see *Loads model*); body axes from the CG; "
+             "shares of the build-up's slopes, per rad on S):")
+    L.append("")
+    L.append("| zone | x, y, z [m] | cl_alpha | cy_beta | cl0 | strips |")
+    L.append("| --- | --- | --- | --- | --- | --- |")
+    for z in sf["aero"]["zones"]:
+        n = sum(1 for sp in info["strips"] if sp.zone == z["name"])
+        x, y, zz = z["position_m"]
+        L.append(f"| `{z['name']}` | {x:.3f}, {y:.3f}, {zz:.3f} | {z['cl_alpha']:.4f} | {z['cy_beta']:.4f} | {z['cl0']:.4f} | {n} |")
+    L.append("")
+    sz = lambda k: sum(z[k] for z in sf["aero"]["zones"])
+    L.append(f"Sums against the build-up: CL_α {sz('cl_alpha'):.4f} = {d['CLa']:.4f}, CL0 {sz('cl0'):.4f} = {d['CL0']:.4f} "
+             f"(equal by construction); Cm_α of the zones' lift {lm['cma_zones']:.4f} (at the strips' centroids {lm['cma_strips']:.4f}) "
+             f"against the build-up's {d['Cma']:.4f}, which adds the fuselage's Munk moment {d['Cma_fus']:.4f}; "
+             f"CY_β {lm['cyb_zones']:.4f} against {d['CYb']:.4f} (the fuselage's {d['CYb_fus']:.4f} is not in a zone). "
+             f"The wing zones are split at the mid-wing station, y = {lm['y_mid']:.3f} m.")
+    L.append("")
+    L.append(f"Lumped masses (`[[masses]]`): {len(lm['masses'])} groups of the beam model's nodes, "
+             f"{sum(m['mass_kg'] for m in lm['masses']):.1f} kg in all (= the aircraft's mass):")
+    L.append("")
+    L.append("| point | mass [kg] | x, y, z [m] |")
+    L.append("| --- | --- | --- |")
+    for mm in lm["masses"]:
+        x, y, z = sf["points"][mm["point"]]["position_m"]
+        L.append(f"| `{mm['point']}` | {mm['mass_kg']:.1f} | {x:.3f}, {y:.3f}, {z:.3f} |")
+    L.append("")
+    L.append("Stations (`[[stations]]`, force summation) and their loads in the flexible file's 1 g trim "
+             "(this script's trim and hand sum: weights at the deflected positions plus the zones' lift; "
+             "station axes; N and N m):")
+    L.append("")
+    L.append("| station | cut x, y, z [m] | axes [roll, pitch, yaw] [°] | summed side | fx, fy, fz | mx, my, mz |")
+    L.append("| --- | --- | --- | --- | --- | --- |")
+    loads = station_loads_1g(sf, r["trim_flex"], info["flight"]["qbar"])
+    for sta in sf["stations"]:
+        x, y, z = sta["position_m"]
+        ax = sta.get("axes_deg", [0.0, 0.0, 0.0])
+        F, M = loads[sta["name"]]
+        side = ", ".join(f"`{p}`" for p in sta["points"] + sta["zones"])
+        L.append(f"| `{sta['name']}` | {x:.3f}, {y:.3f}, {z:.3f} | {ax[0]:.3f}, {ax[1]:.3f}, {ax[2]:.3f} | {side} | "
+                 f"{F[0]:.4g}, {F[1]:.4g}, {F[2]:.4g} | {M[0]:.4g}, {M[1]:.4g}, {M[2]:.4g} |")
+    return "\n".join(L)
+
+
 def update_readme(md):
     path = os.path.join(HERE, "README.md")
     if not os.path.exists(path):
@@ -2653,7 +3032,7 @@ def main():
              rigid_modes=rigid_modes_, classical_modes=classical_modes, flex_modes=flex_modes,
              flex_elastic=flex_elastic, qsweep=qsweep, fsweep=fsweep, cmp747=cmp747, roskam=ro,
              static_flex=static_flex)
-    md = report(r)
+    md = report(r) + "\n\n" + loads_report(r)
     print(md)
     write_outputs(spec_flex, spec_rigid)
     update_readme(md)

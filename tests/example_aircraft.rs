@@ -479,3 +479,135 @@ fn modal_classification_of_the_example_and_its_rigid_variant() {
         }
     }
 }
+
+/// The example transport's monitoring stations in the 1 g trim (issue 13 item 10) against a
+/// hand computation written here from the file's numbers alone: each station's load is the
+/// weight of the lumped masses on its summed side at their deflected positions
+/// (s_i + sum_k phi_ik eta_k, eta the trimmed modal state) plus the lift of its zones,
+/// L_z = qbar S (cl0 + cl_alpha alpha) along (sin alpha, 0, -cos alpha) and the side force
+/// qbar S cy_beta beta, all about the cut and turned into the station axes
+/// (C_bs = R_z(yaw) R_y(pitch) R_x(roll), F_s = C_bs^T F_b). In a level trim every point's
+/// acceleration is zero, so nothing else enters (the example's engine pairs act at
+/// centre-plane points that no station lists).
+#[test]
+fn example_station_loads_in_the_1g_trim_equal_the_hand_computation() {
+    for file in ["aircraft/transport.toml", "aircraft/transport_rigid.toml"] {
+        let text = std::fs::read_to_string(path(file)).unwrap();
+        let doc: toml::Value = toml::from_str(&text).unwrap();
+        let a = load(file);
+        let m = a.model.clone();
+        let mut e = Evaluator::new(m.clone());
+        let req = TrimRequest::level(m.initial.airspeed, -m.initial.pos_n.z);
+        let op = trim(&mut e, &req, &TrimSettings::default(), None).unwrap_or_else(|e| panic!("{e}"));
+        let (alpha, beta, theta, qbar) = (
+            op.y[out::ALPHA],
+            op.y[out::BETA],
+            op.y[out::THETA],
+            op.y[out::QBAR],
+        );
+        assert!(beta.abs() < 1e-12 && op.y[out::PHI].abs() < 1e-12, "{file}: symmetric trim");
+        let g = 9.80665;
+        let g_b = [-g * theta.sin(), 0.0, g * theta.cos()];
+        let s_ref = doc["reference"]["area_m2"].as_float().unwrap();
+        let vec3 = |v: &toml::Value| -> [f64; 3] {
+            let a = v.as_array().unwrap();
+            [0, 1, 2].map(|i| a[i].as_float().unwrap())
+        };
+        let num = |v: Option<&toml::Value>| v.and_then(toml::Value::as_float).unwrap_or(0.0);
+        let empty = Vec::new();
+        let modes = doc.get("modes").and_then(|v| v.as_array()).unwrap_or(&empty);
+        let deflected = |point: &str| -> [f64; 3] {
+            let mut r = vec3(&doc["points"][point]["position_m"]);
+            for md in modes {
+                let name = md["name"].as_str().unwrap();
+                let eta = op.x[m.states.index(&format!("eta.{name}")).unwrap()];
+                let phi = vec3(&md["shapes"][point]["translation"]);
+                for k in 0..3 {
+                    r[k] += phi[k] * eta;
+                }
+            }
+            r
+        };
+        let masses = doc["masses"].as_array().unwrap();
+        let zones = doc["aero"]["zones"].as_array().unwrap();
+        let stations = doc["stations"].as_array().unwrap();
+        assert_eq!(stations.len(), 4, "{file}: four stations");
+        let total: f64 = masses.iter().map(|x| x["mass_kg"].as_float().unwrap()).sum();
+        assert!((total - m.mass).abs() < 1e-6 * total, "{file}: lumped masses = mass_kg");
+        for st in stations {
+            let name = st["name"].as_str().unwrap();
+            let c = vec3(&st["position_m"]);
+            let mut hand = [0.0; 6];
+            let mut add = |r: [f64; 3], f: [f64; 3]| {
+                let d = [r[0] - c[0], r[1] - c[1], r[2] - c[2]];
+                let mo = [
+                    d[1] * f[2] - d[2] * f[1],
+                    d[2] * f[0] - d[0] * f[2],
+                    d[0] * f[1] - d[1] * f[0],
+                ];
+                for k in 0..3 {
+                    hand[k] += f[k];
+                    hand[3 + k] += mo[k];
+                }
+            };
+            for p in st["points"].as_array().unwrap() {
+                let p = p.as_str().unwrap();
+                let mass = masses
+                    .iter()
+                    .find(|x| x["point"].as_str() == Some(p))
+                    .unwrap()["mass_kg"]
+                    .as_float()
+                    .unwrap();
+                add(deflected(p), g_b.map(|gk| mass * gk));
+            }
+            for z in st["zones"].as_array().unwrap() {
+                let z = zones
+                    .iter()
+                    .find(|x| x["name"].as_str() == z.as_str())
+                    .unwrap();
+                let lift =
+                    qbar * s_ref * (num(z.get("cl0")) + num(z.get("cl_alpha")) * alpha);
+                let side = qbar * s_ref * num(z.get("cy_beta")) * beta;
+                add(
+                    vec3(&z["position_m"]),
+                    [lift * alpha.sin(), side, -lift * alpha.cos()],
+                );
+            }
+            // into the station axes
+            let [r, p, y] = st
+                .get("axes_deg")
+                .map(|v| vec3(v).map(f64::to_radians))
+                .unwrap_or([0.0; 3]);
+            let (sr, cr) = r.sin_cos();
+            let (sp, cp) = p.sin_cos();
+            let (sy, cy) = y.sin_cos();
+            let rz = [[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]];
+            let ry = [[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]];
+            let rx = [[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]];
+            let mul = |a: [[f64; 3]; 3], b: [[f64; 3]; 3]| {
+                let mut o = [[0.0; 3]; 3];
+                for i in 0..3 {
+                    for j in 0..3 {
+                        o[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+                    }
+                }
+                o
+            };
+            let c_bs = mul(mul(rz, ry), rx);
+            let to_s = |v: [f64; 3]| [0, 1, 2].map(|j| (0..3).map(|i| c_bs[i][j] * v[i]).sum());
+            let fs: [f64; 3] = to_s([hand[0], hand[1], hand[2]]);
+            let ms: [f64; 3] = to_s([hand[3], hand[4], hand[5]]);
+            let i0 = m.outputs.index(&format!("load.{name}.fx")).unwrap();
+            let got = &op.y[i0..i0 + 6];
+            let scale = ms.iter().chain(&fs).fold(0.0f64, |a, v| a.max(v.abs()));
+            for k in 0..3 {
+                for (label, h, gk) in [("f", fs[k], got[k]), ("m", ms[k], got[3 + k])] {
+                    assert!(
+                        (gk - h).abs() < 1e-8 * scale,
+                        "{file} {name} {label}[{k}]: flexair {gk} vs hand {h}"
+                    );
+                }
+            }
+        }
+    }
+}

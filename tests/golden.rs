@@ -32,6 +32,20 @@
 //!   outside those arrays equal, and each of the 571 grown arrays (517 `y`, 16 `y0`, 16 `c`,
 //!   14 `d`, 8 `outputs`) has the stored array as its prefix, with exactly 7 (7 n for `c`,
 //!   7 m for `d`) new entries and the names above. No stored number changed.
+//! - issue 13 item 10, blessed again because `aircraft/generate.py` regenerated the example
+//!   transport with aerodynamic zones, lumped masses, four stations and the GAF's gust columns.
+//!   `transport_rigid`: every stored number bit-identical; the output arrays grew by the 24
+//!   station loads at the end (`outputs`, every `y`, `y0` and `loads` row, 24 n rows of `c`, 24 m
+//!   of `d`). `transport`: the same growth, and the regeneration moved the flexible file's modal
+//!   numbers (shapes, generalized masses, GAF entries, the trimmed `initial` block) in their
+//!   10th significant digit (the generator rounds to 10 digits; this machine's LAPACK differs in
+//!   the last bits), so results moved by up to 2.2e-10 of a matrix's largest entry (linearized A)
+//!   and near-zero residuals (the initial state's dx, ~1e-9) by more; the ordering of flutter
+//!   modes with tied sort keys (the real engine, spiral and phugoid roots) and the iteration count
+//!   of a trim that fails by design (`manoeuvres[3]`, same error) changed. Checked before
+//!   blessing: the new file with its zones, masses, stations and gust columns removed gives a
+//!   linearization bit-identical to the new file's (the additions change no dynamics without a
+//!   gust), and against the old file differs by those 2.2e-10. No other model's numbers changed.
 
 use flexair_core::LoadedAircraft;
 use flexair_core::dynamics::Evaluator;

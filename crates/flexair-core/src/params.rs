@@ -3,7 +3,8 @@
 //! The reference is docs/aircraft-format.md, *Named parameters*.
 //!
 //! **Paths** follow the file: table keys joined by `.`; the items of the lists `modes`,
-//! `surfaces`, `engines`, `sensors`, `control_laws`, `stations` and `components.KIND` by their `name`
+//! `surfaces`, `engines`, `sensors`, `control_laws`, `stations`, `aero.zones` and
+//! `components.KIND` by their `name`
 //! (`modes.wing_bend_1.frequency_hz`, `control_laws.q_damper.gain`); map entries by their key
 //! (`points.nose.position_m[0]`, `initial.controls.throttle`); the items of every other list,
 //! and vector and matrix entries, by index (`aero.CL[1].table.values[3]`,
@@ -256,7 +257,7 @@ fn unique_names(names: &[Option<&str>]) -> Vec<Option<String>> {
 fn item_names(segs: &[Seg], items: &[Value]) -> Vec<Option<String>> {
     let named = match segs {
         [Seg::Key(k)] => NAMED.contains(&k.as_str()),
-        [Seg::Key(c), Seg::Key(_)] => c == "components",
+        [Seg::Key(c), Seg::Key(z)] => c == "components" || (c == "aero" && z == "zones"),
         _ => false,
     };
     if !named {
@@ -749,6 +750,8 @@ fn unit(segs: &[Seg], root: &Value, model: &Model) -> String {
         } else {
             "N m per unit η"
         }),
+        [K("aero"), K("zones"), I(_), K("cl_alpha" | "cy_beta")] => fixed("1/rad"),
+        [K("aero"), K("zones"), I(_), K("cl0")] => fixed("-"),
         [K("modes"), I(_), K("damping_ratio")]
         | [K("surfaces"), I(_), K("actuator"), K("damping_ratio")]
         | [K("engines"), I(_), K("thrust_axis"), I(_)]
@@ -950,6 +953,8 @@ fn gaf_unit(root: &Value, r: Option<usize>, c: Option<usize>) -> String {
     let col = c.map(|c| match root["gaf"]["inputs"][c].as_str() {
         Some("alpha" | "beta") => Col::Rad,
         Some(n) if is_surface(root, n) => Col::Rad,
+        // gust angles alpha_g = -w_g,z/V, beta_g = -w_g,y/V (rad)
+        Some(n) if n.starts_with("gust_w.") || n.starts_with("gust_v.") => Col::Rad,
         Some("p_nd" | "q_nd" | "r_nd") => Col::None,
         _ => Col::Eta,
     });

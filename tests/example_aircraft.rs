@@ -498,14 +498,18 @@ fn example_station_loads_in_the_1g_trim_equal_the_hand_computation() {
         let m = a.model.clone();
         let mut e = Evaluator::new(m.clone());
         let req = TrimRequest::level(m.initial.airspeed, -m.initial.pos_n.z);
-        let op = trim(&mut e, &req, &TrimSettings::default(), None).unwrap_or_else(|e| panic!("{e}"));
+        let op =
+            trim(&mut e, &req, &TrimSettings::default(), None).unwrap_or_else(|e| panic!("{e}"));
         let (alpha, beta, theta, qbar) = (
             op.y[out::ALPHA],
             op.y[out::BETA],
             op.y[out::THETA],
             op.y[out::QBAR],
         );
-        assert!(beta.abs() < 1e-12 && op.y[out::PHI].abs() < 1e-12, "{file}: symmetric trim");
+        assert!(
+            beta.abs() < 1e-12 && op.y[out::PHI].abs() < 1e-12,
+            "{file}: symmetric trim"
+        );
         let g = 9.80665;
         let g_b = [-g * theta.sin(), 0.0, g * theta.cos()];
         let s_ref = doc["reference"]["area_m2"].as_float().unwrap();
@@ -515,7 +519,10 @@ fn example_station_loads_in_the_1g_trim_equal_the_hand_computation() {
         };
         let num = |v: Option<&toml::Value>| v.and_then(toml::Value::as_float).unwrap_or(0.0);
         let empty = Vec::new();
-        let modes = doc.get("modes").and_then(|v| v.as_array()).unwrap_or(&empty);
+        let modes = doc
+            .get("modes")
+            .and_then(|v| v.as_array())
+            .unwrap_or(&empty);
         let deflected = |point: &str| -> [f64; 3] {
             let mut r = vec3(&doc["points"][point]["position_m"]);
             for md in modes {
@@ -532,8 +539,14 @@ fn example_station_loads_in_the_1g_trim_equal_the_hand_computation() {
         let zones = doc["aero"]["zones"].as_array().unwrap();
         let stations = doc["stations"].as_array().unwrap();
         assert_eq!(stations.len(), 4, "{file}: four stations");
-        let total: f64 = masses.iter().map(|x| x["mass_kg"].as_float().unwrap()).sum();
-        assert!((total - m.mass).abs() < 1e-6 * total, "{file}: lumped masses = mass_kg");
+        let total: f64 = masses
+            .iter()
+            .map(|x| x["mass_kg"].as_float().unwrap())
+            .sum();
+        assert!(
+            (total - m.mass).abs() < 1e-6 * total,
+            "{file}: lumped masses = mass_kg"
+        );
         for st in stations {
             let name = st["name"].as_str().unwrap();
             let c = vec3(&st["position_m"]);
@@ -565,8 +578,7 @@ fn example_station_loads_in_the_1g_trim_equal_the_hand_computation() {
                     .iter()
                     .find(|x| x["name"].as_str() == z.as_str())
                     .unwrap();
-                let lift =
-                    qbar * s_ref * (num(z.get("cl0")) + num(z.get("cl_alpha")) * alpha);
+                let lift = qbar * s_ref * (num(z.get("cl0")) + num(z.get("cl_alpha")) * alpha);
                 let side = qbar * s_ref * num(z.get("cy_beta")) * beta;
                 add(
                     vec3(&z["position_m"]),

@@ -175,6 +175,13 @@ impl Environment {
         st: &mut EvalState,
         scratch: &mut WindScratch,
     ) {
+        // Still air and no disturbance inputs (every evaluation of a simulation without a
+        // wind field): every local gust is zero.
+        if self.field.is_none() && d.iter().all(|&v| v == 0.0) {
+            st.zone_gust_b.fill(Vector3::zeros());
+            st.sensor_gust_b.fill(Vector3::zeros());
+            return;
+        }
         let sample = |x: f64, scratch: &mut WindScratch| match &self.field {
             None => Vector3::zeros(),
             Some(f) => {

@@ -136,6 +136,11 @@ impl Zones {
             }
             return;
         }
+        // No local gust anywhere: no increments (adding them would add exact zeros).
+        if st.zone_gust_b.iter().all(|w| w.y == 0.0 && w.z == 0.0) {
+            st.zone_force_b.fill(Vector3::zeros());
+            return;
+        }
         let a = &st.air;
         let v = a.airspeed;
         let qs = a.qbar * reference.area;

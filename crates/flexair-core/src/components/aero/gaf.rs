@@ -364,6 +364,7 @@ impl Gaf {
             0.0
         };
         let omega = &st.rigid.omega_b;
+        let inv_v = if airspeed > 1e-6 { 1.0 / airspeed } else { 0.0 };
         let (xs, rest) = w.fused_in.split_at_mut(nc);
         let xds = &mut rest[..nc];
         let dd = w.has_a2.then_some(&mut w.xi_ddot);
@@ -380,7 +381,7 @@ impl Gaf {
                             } else {
                                 w.y
                             };
-                            if airspeed > 1e-6 { -c / airspeed } else { 0.0 }
+                            -c * inv_v
                         }
                         _ => {
                             let rate = match kind {

@@ -153,11 +153,18 @@ pub enum AeroError {
         /// The first tabulated k.
         first_k: f64,
     },
-    /// The exact-match frequency is not one of the tabulated frequencies.
-    #[error("the exact-match frequency k = {k} is not one of the tabulated reduced frequencies")]
-    MatchFrequencyNotTabulated {
+    /// The exact-match frequency lies outside the tabulated reduced frequencies (or is not
+    /// finite).
+    #[error(
+        "the exact-match frequency k = {k} lies outside the tabulated reduced frequencies [{k_min}, {k_max}] (inside, Q is interpolated by a natural cubic spline)"
+    )]
+    MatchFrequencyOutOfRange {
         /// The requested frequency.
         k: f64,
+        /// Smallest tabulated k.
+        k_min: f64,
+        /// Largest tabulated k.
+        k_max: f64,
     },
     /// A weight is negative or not finite.
     #[error("weight {what}[{index}] = {value} must be finite and non-negative")]

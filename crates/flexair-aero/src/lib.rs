@@ -8,6 +8,7 @@
 //! - [`theodorsen`]: Theodorsen's function and its Bessel functions;
 //! - [`rfa`], [`minstate`]: Roger and minimum-state rational function approximations fitted to
 //!   tabulated `Q(ik)`, with their lag-state realisations;
+//! - [`spline`]: natural cubic splines in k (interpolation of tabulated `Q(ik)`);
 //! - [`pk_method`]: the p-k method (flutter in the frequency domain) and eigenvalues of the
 //!   time-domain lag-state model;
 //! - [`typical_section`]: the pitch-plunge typical-section reference case;
@@ -23,6 +24,7 @@ pub mod kernel;
 pub mod minstate;
 pub mod pk_method;
 pub mod rfa;
+pub mod spline;
 pub mod table;
 pub mod theodorsen;
 pub mod typical_section;

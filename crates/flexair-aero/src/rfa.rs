@@ -37,8 +37,10 @@
 //! unknowns with a small Gauss-Jordan step before the least-squares solve):
 //!
 //! * exact at zero: `A0 = Re Q(0)` (needs a tabulated point at `k = 0`);
-//! * exact match at one tabulated `k_c`: `Re Q_fit(ik_c) = Re Q(ik_c)` and
-//!   `Im Q_fit(ik_c) = Im Q(ik_c)`.
+//! * exact match at one `k_c` inside the table: `Re Q_fit(ik_c) = Re Q(ik_c)` and
+//!   `Im Q_fit(ik_c) = Im Q(ik_c)`, with the tabulated `Q` at a tabulated `k_c` and the
+//!   natural cubic spline in `k` of every entry's real and imaginary part between tabulated
+//!   points ([`GafSpline`], the interpolation of the p-k method).
 //!
 //! Automatic lag roots ([`LagRoots::Auto`]): `beta_l = 1.7 k_max (l / (n_L + 1))^2`,
 //! `l = 1..n_L`, with `k_max` the largest tabulated reduced frequency: a common
@@ -299,6 +301,224 @@ impl LagRoots {
     }
 }
 
+/// Options of the automatic lag choice ([`fit_roger_auto`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AutoLagOptions {
+    /// Fewest lags tried (default 2).
+    pub min_lags: usize,
+    /// Most lags tried (default 6).
+    pub max_lags: usize,
+    /// Reduced frequencies where the error matters most (e.g. the flutter `k` of a p-k
+    /// solution); empty (the default): every tabulated `k` counts alike.
+    pub focus_k: Vec<f64>,
+}
+
+impl Default for AutoLagOptions {
+    fn default() -> Self {
+        Self {
+            min_lags: 2,
+            max_lags: 6,
+            focus_k: Vec::new(),
+        }
+    }
+}
+
+/// Candidate lag-root sets of [`fit_roger_auto`] for `n` lags and a fitted range up to
+/// `k_max`: the quadratic spacing `beta_l = c k_max (l / (n + 1))^2` for
+/// `c` in [`AUTO_QUADRATIC_SCALES`], and the geometric spacing from `lo k_max` to `hi k_max`
+/// for `(lo, hi)` in [`AUTO_GEOMETRIC_SPANS`] (one root: the geometric mean).
+pub fn lag_root_candidates(k_max: f64, n: usize) -> Vec<Vec<f64>> {
+    let mut out = Vec::new();
+    if n == 0 {
+        return vec![Vec::new()];
+    }
+    let d = (n + 1) as f64;
+    for c in AUTO_QUADRATIC_SCALES {
+        out.push((1..=n).map(|l| c * k_max * (l as f64 / d).powi(2)).collect());
+    }
+    for (lo, hi) in AUTO_GEOMETRIC_SPANS {
+        let (lo, hi) = (lo * k_max, hi * k_max);
+        out.push(if n == 1 {
+            vec![(lo * hi).sqrt()]
+        } else {
+            (0..n)
+                .map(|l| lo * (hi / lo).powf(l as f64 / (n - 1) as f64))
+                .collect()
+        });
+    }
+    out
+}
+
+/// Scales `c` of the quadratic candidate spacings (1.7 is [`auto_lag_roots`]).
+pub const AUTO_QUADRATIC_SCALES: [f64; 5] = [0.6, 1.0, 1.7, 2.5, 3.5];
+
+/// Spans `(lo, hi)` (times the largest fitted `k`) of the geometric candidate spacings.
+pub const AUTO_GEOMETRIC_SPANS: [(f64, f64); 4] = [(0.02, 0.6), (0.05, 1.0), (0.1, 1.5), (0.2, 2.5)];
+
+/// Relative width of the focus weight around each focus frequency (module docs).
+pub const FOCUS_WIDTH: f64 = 0.25;
+
+/// Weight floor of the focus weighting: the error away from every focus frequency still
+/// counts this much.
+pub const FOCUS_FLOOR: f64 = 0.05;
+
+/// How much better (relative) a candidate with more lags must be to be preferred.
+pub const AUTO_MORE_LAGS_GAIN: f64 = 0.8;
+
+/// A score at or below which no more lags are tried (0.1 % RMS norm-relative error).
+pub const AUTO_GOOD_ENOUGH: f64 = 1e-3;
+
+/// Weight of the tabulated frequency `k` in the automatic choice: 1 without focus
+/// frequencies, else `FOCUS_FLOOR + sum_f exp(-((k - k_f) / (FOCUS_WIDTH max(k_f, dk)))^2 / 2)`
+/// with `dk` the smallest non-zero tabulated spacing.
+pub fn focus_weight(k: f64, focus: &[f64], dk: f64) -> f64 {
+    if focus.is_empty() {
+        return 1.0;
+    }
+    FOCUS_FLOOR
+        + focus
+            .iter()
+            .map(|&f| {
+                let w = FOCUS_WIDTH * f.max(dk);
+                (-0.5 * ((k - f) / w).powi(2)).exp()
+            })
+            .sum::<f64>()
+}
+
+/// The result of [`fit_roger_auto`].
+#[derive(Debug, Clone)]
+pub struct AutoLagFit {
+    /// The chosen fit of every table (same order), all with the same lag roots.
+    pub fits: Vec<RogerFit>,
+    /// Its criterion ([`auto_criterion`], RMS over the tables).
+    pub criterion: f64,
+    /// Number of candidate lag-root sets tried.
+    pub candidates: usize,
+    /// The best criterion for each number of lags tried, `(lags, criterion)`.
+    pub by_count: Vec<(usize, f64)>,
+}
+
+/// Weighted RMS of the norm-relative error of `model` over the tabulated `k`
+/// ([`focus_weight`]).
+pub fn auto_criterion(data: &TabulatedGaf, model: &RogerModel, focus: &[f64]) -> f64 {
+    let dk = data
+        .k
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
+    let dk = if dk.is_finite() { dk } else { 1.0 };
+    let (mut num, mut den) = (0.0, 0.0);
+    for (k, q) in data.k.iter().zip(data.q.iter()) {
+        let w = focus_weight(*k, focus, dk);
+        num += w * norm_relative(&model.eval(*k), q).powi(2);
+        den += w;
+    }
+    if den > 0.0 { (num / den).sqrt() } else { 0.0 }
+}
+
+/// Roger fits of one or more tables (Mach nodes) with shared lag roots whose number and
+/// values are chosen automatically: every candidate set of [`lag_root_candidates`] (over the
+/// largest tabulated `k` of all tables) for `min_lags..=max_lags` lags is fitted to every
+/// table with the other settings of `base` (its `lag_roots` is ignored) and scored by
+/// [`auto_criterion`] (RMS over the tables). Per number of lags the best-scoring set is kept;
+/// more lags are taken only where they lower the score below [`AUTO_MORE_LAGS_GAIN`] times
+/// the current choice's, and none are tried once that is at or below [`AUTO_GOOD_ENOUGH`].
+/// Candidates that fail to fit (rank-deficient, too few equations) are skipped.
+///
+/// # Errors
+/// [`AeroError::InvalidParameter`] for an inverted lag-count range,
+/// [`AeroError::EmptyData`] without tables, [`AeroError::NonFinite`] for a bad focus
+/// frequency, the error of the last failed candidate if none fits, table errors.
+pub fn fit_roger_auto(
+    data: &[TabulatedGaf],
+    base: &RogerFitOptions,
+    auto: &AutoLagOptions,
+) -> Result<AutoLagFit, AeroError> {
+    if data.is_empty() {
+        return Err(AeroError::EmptyData { what: "GAF tables" });
+    }
+    for d in data {
+        d.validate()?;
+    }
+    if auto.max_lags < auto.min_lags {
+        return Err(AeroError::InvalidParameter {
+            name: "max_lags",
+            value: auto.max_lags as f64,
+            reason: "the automatic lag choice needs max_lags >= min_lags",
+        });
+    }
+    for (idx, &f) in auto.focus_k.iter().enumerate() {
+        if !(f.is_finite() && f >= 0.0) {
+            return Err(AeroError::NonFinite {
+                what: "focus reduced frequencies (finite, >= 0)",
+                index: idx,
+            });
+        }
+    }
+    let k_max = data
+        .iter()
+        .map(|d| d.k[d.len() - 1])
+        .fold(0.0, f64::max);
+    let mut best: Option<(Vec<RogerFit>, f64)> = None;
+    let mut by_count = Vec::new();
+    let mut candidates = 0;
+    let mut last_err = None;
+    for n in auto.min_lags..=auto.max_lags {
+        if best.as_ref().is_some_and(|(_, b)| *b <= AUTO_GOOD_ENOUGH) {
+            break;
+        }
+        let mut best_n: Option<(Vec<RogerFit>, f64)> = None;
+        'candidate: for roots in lag_root_candidates(k_max, n) {
+            if validate_lag_roots(&roots).is_err() {
+                continue;
+            }
+            candidates += 1;
+            let opts = RogerFitOptions {
+                lag_roots: LagRoots::Given(roots),
+                ..base.clone()
+            };
+            let mut fits = Vec::with_capacity(data.len());
+            let mut c2 = 0.0;
+            for d in data {
+                match fit_roger(d, &opts) {
+                    Ok(f) => {
+                        c2 += auto_criterion(d, &f.model, &auto.focus_k).powi(2);
+                        fits.push(f);
+                    }
+                    Err(e) => {
+                        last_err = Some(e);
+                        continue 'candidate;
+                    }
+                }
+            }
+            let c = (c2 / data.len() as f64).sqrt();
+            if c.is_finite() && best_n.as_ref().is_none_or(|(_, b)| c < *b) {
+                best_n = Some((fits, c));
+            }
+        }
+        if let Some((f, c)) = best_n {
+            by_count.push((n, c));
+            if best
+                .as_ref()
+                .is_none_or(|(_, b)| c < AUTO_MORE_LAGS_GAIN * *b)
+            {
+                best = Some((f, c));
+            }
+        }
+    }
+    match best {
+        Some((fits, criterion)) => Ok(AutoLagFit {
+            fits,
+            criterion,
+            candidates,
+            by_count,
+        }),
+        None => Err(last_err.unwrap_or(AeroError::EmptyData {
+            what: "automatic lag candidates",
+        })),
+    }
+}
+
 /// Options of [`fit_roger`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RogerFitOptions {
@@ -306,7 +526,8 @@ pub struct RogerFitOptions {
     pub lag_roots: LagRoots,
     /// Constrain `A0 = Re Q(0)` exactly (needs `k[0] = 0` in the table).
     pub exact_at_zero: bool,
-    /// Match `Q(ik_c)` exactly at this tabulated reduced frequency.
+    /// Match `Q(ik_c)` exactly at this reduced frequency (tabulated, or inside the table:
+    /// interpolated by [`GafSpline`]).
     pub match_k: Option<f64>,
     /// Weights `w_m >= 0`, one per tabulated frequency (default: all 1).
     pub weights: Option<Vec<f64>>,
@@ -586,14 +807,113 @@ fn roger_basis(k: f64, roots: &[f64]) -> (Vec<f64>, Vec<f64>) {
     (re, im)
 }
 
-/// Index of the tabulated frequency equal to `kc` (relative tolerance 1e-12).
-pub(crate) fn find_tabulated(k: &[f64], kc: f64) -> Result<usize, AeroError> {
-    if !kc.is_finite() {
-        return Err(AeroError::MatchFrequencyNotTabulated { k: kc });
-    }
+/// Index of the tabulated frequency equal to `kc` (relative tolerance 1e-12), if any.
+pub(crate) fn find_tabulated(k: &[f64], kc: f64) -> Option<usize> {
     k.iter()
         .position(|&v| (v - kc).abs() <= 1e-12 * kc.abs().max(1.0))
-        .ok_or(AeroError::MatchFrequencyNotTabulated { k: kc })
+}
+
+/// `Q(ik_c)` for an exact match at `kc`: the tabulated matrix at a tabulated `k` (relative
+/// tolerance 1e-12; the tabulated `k` is returned), the natural cubic spline
+/// ([`GafSpline`]) between tabulated points.
+///
+/// # Errors
+/// [`AeroError::MatchFrequencyOutOfRange`] if `kc` is not finite or lies outside the table.
+pub fn match_value(data: &TabulatedGaf, kc: f64) -> Result<(f64, CMat), AeroError> {
+    let (k_min, k_max) = (data.k[0], data.k[data.len() - 1]);
+    if kc.is_finite()
+        && let Some(idx) = find_tabulated(&data.k, kc)
+    {
+        return Ok((data.k[idx], data.q[idx].clone()));
+    }
+    if !(kc.is_finite() && kc >= k_min && kc <= k_max) {
+        return Err(AeroError::MatchFrequencyOutOfRange { k: kc, k_min, k_max });
+    }
+    Ok((kc, GafSpline::new(data).eval(kc)))
+}
+
+/// Interpolation of a table between its reduced frequencies: a natural cubic spline in `k`
+/// ([`crate::spline`]) through the real and, separately, the imaginary part of every entry
+/// (the interpolation of the p-k method), continued linearly outside the table.
+#[derive(Debug, Clone)]
+pub struct GafSpline {
+    k: Vec<f64>,
+    n_out: usize,
+    n_in: usize,
+    /// Real parts of entry `e = j * n_out + i` at every k, then the imaginary parts.
+    values: Vec<Vec<f64>>,
+    /// Second derivatives of the splines, same layout.
+    second: Vec<Vec<f64>>,
+}
+
+impl GafSpline {
+    /// The splines of a (validated) table.
+    pub fn new(data: &TabulatedGaf) -> Self {
+        let (no, ni) = (data.n_out(), data.n_in());
+        let ne = no * ni;
+        let mut values = vec![Vec::with_capacity(data.len()); 2 * ne];
+        for q in &data.q {
+            for j in 0..ni {
+                for i in 0..no {
+                    values[j * no + i].push(q[(i, j)].re);
+                    values[ne + j * no + i].push(q[(i, j)].im);
+                }
+            }
+        }
+        let second = values
+            .iter()
+            .map(|y| crate::spline::natural_second(&data.k, y))
+            .collect();
+        Self {
+            k: data.k.clone(),
+            n_out: no,
+            n_in: ni,
+            values,
+            second,
+        }
+    }
+
+    /// Interpolated `Q(ik)`.
+    pub fn eval(&self, k: f64) -> CMat {
+        let (no, ne) = (self.n_out, self.n_out * self.n_in);
+        let f = |e: usize| crate::spline::eval(&self.k, &self.values[e], &self.second[e], k);
+        Mat::from_fn(no, self.n_in, |i, j| {
+            let e = j * no + i;
+            c64::new(f(e), f(ne + e))
+        })
+    }
+}
+
+/// Norm-relative error of `eval` (a function of `k`) against the table at each of `ks`:
+/// `||Q_fit(ik) - Q(ik)||_F / ||Q(ik)||_F` (the absolute error where `Q(ik) = 0`), `Q(ik)`
+/// interpolated by [`GafSpline`] between the tabulated points (exact at them).
+pub fn error_at(data: &TabulatedGaf, mut eval: impl FnMut(f64) -> CMat, ks: &[f64]) -> Vec<f64> {
+    let sp = GafSpline::new(data);
+    ks.iter()
+        .map(|&k| {
+            let q = match find_tabulated(&data.k, k) {
+                Some(idx) => data.q[idx].clone(),
+                None => sp.eval(k),
+            };
+            norm_relative(&eval(k), &q)
+        })
+        .collect()
+}
+
+/// `||f - q||_F / ||q||_F` (the absolute error if `q = 0`).
+fn norm_relative(f: &CMat, q: &CMat) -> f64 {
+    let (mut e2, mut q2) = (0.0, 0.0);
+    for j in 0..q.ncols() {
+        for i in 0..q.nrows() {
+            e2 += (f[(i, j)] - q[(i, j)]).norm_sqr();
+            q2 += q[(i, j)].norm_sqr();
+        }
+    }
+    if q2 > 0.0 {
+        (e2 / q2).sqrt()
+    } else {
+        e2.sqrt()
+    }
 }
 
 /// A Roger RFA `Q(s_bar) = A0 + A1 s_bar + A2 s_bar^2 + sum_l A_{l+2} s_bar/(s_bar + beta_l)`.
@@ -878,7 +1198,7 @@ pub struct RogerFit {
 /// Table errors ([`TabulatedGaf::validate`]), lag-root errors,
 /// [`AeroError::InvalidWeight`], [`AeroError::LengthMismatch`]
 /// (weights), [`AeroError::ZeroFrequencyMissing`],
-/// [`AeroError::MatchFrequencyNotTabulated`],
+/// [`AeroError::MatchFrequencyOutOfRange`],
 /// [`AeroError::Underdetermined`], [`AeroError::Singular`].
 pub fn fit_roger(data: &TabulatedGaf, options: &RogerFitOptions) -> Result<RogerFit, AeroError> {
     data.validate()?;
@@ -936,19 +1256,18 @@ pub fn fit_roger(data: &TabulatedGaf, options: &RogerFitOptions) -> Result<Roger
         zero_constrained = true;
     }
     if let Some(kc) = options.match_k {
-        let idx = find_tabulated(&data.k, kc)?;
-        let kk = data.k[idx];
+        let (kk, qc) = match_value(data, kc)?;
         let (re, im) = roger_basis(kk, &roots);
         if kk == 0.0 {
             if !zero_constrained {
                 c_rows.push(re);
-                e_rows.push(entry(&data.q[idx], false));
+                e_rows.push(entry(&qc, false));
             }
         } else {
             c_rows.push(re);
-            e_rows.push(entry(&data.q[idx], false));
+            e_rows.push(entry(&qc, false));
             c_rows.push(im);
-            e_rows.push(entry(&data.q[idx], true));
+            e_rows.push(entry(&qc, true));
         }
     }
     let total_equations = equations.max(c_rows.len());

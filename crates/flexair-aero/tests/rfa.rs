@@ -318,15 +318,22 @@ fn bad_input_is_reported_with_specific_variants() {
     )
     .unwrap_err();
     assert!(matches!(e, AeroError::ZeroFrequencyMissing { .. }));
-    let e = fit_roger(
-        &data,
-        &RogerFitOptions {
-            match_k: Some(0.123),
-            ..Default::default()
-        },
-    )
-    .unwrap_err();
-    assert!(matches!(e, AeroError::MatchFrequencyNotTabulated { .. }));
+    // An exact match outside the table (k up to 2 here) or at a non-finite k is refused;
+    // inside it, a non-tabulated k is interpolated (tests/rfa_interpolated.rs).
+    for kc in [2.5, -0.1, f64::NAN] {
+        let e = fit_roger(
+            &data,
+            &RogerFitOptions {
+                match_k: Some(kc),
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, AeroError::MatchFrequencyOutOfRange { k_max, .. } if k_max == 2.0),
+            "{e}"
+        );
+    }
     // too few frequencies for 3 + 4 unknowns: k = 0 (1 eq) + 2 points (4 eq) = 5
     let few = TabulatedGaf::from_fn(vec![0.0, 0.5, 1.0], |k| model.eval(k)).unwrap();
     let e = fit_roger(&few, &RogerFitOptions::default()).unwrap_err();

@@ -1,30 +1,86 @@
 //! Fitting rational function approximations to the tabulated GAFs of an aircraft file
-//! (`flexair fit-aero`). The numerics are in flexair-aero ([`flexair_aero::rfa`],
-//! [`flexair_aero::minstate`]); this module converts between the file's spec and those types.
+//! (`flexair fit-aero`, and the fit on load of a file with only tabulated Q(ik)). The numerics
+//! are in flexair-aero ([`flexair_aero::rfa`], [`flexair_aero::minstate`]); this module
+//! converts between the file's spec and those types.
 //!
-//! Roger: all Mach nodes share the lag roots (given, or spaced automatically over the largest
-//! tabulated reduced frequency of all nodes), so the fitted models can be interpolated.
+//! Roger: all Mach nodes share the lag roots, so the fitted models can be interpolated. The
+//! roots are `fit.lag_roots` when given; else, with `fit.lags`, `lags` roots spaced over the
+//! largest fitted reduced frequency (`beta_l = 1.7 k_max (l/(n+1))^2`, the rule before the
+//! automatic choice, kept exactly); else (the default) the number of lags (2 to 6) and the
+//! roots are chosen automatically ([`flexair_aero::rfa::fit_roger_auto`]: the candidate
+//! spacings of every count fitted to every node, scored by the weighted RMS of the
+//! norm-relative error over the fitted k, weighted around `fit.focus_k` when given; a count
+//! with more lags must lower the score by 20 %).
 //! Minimum-state: E is fitted together with D and differs per node, so `fit-aero` fits
 //! minimum-state models for a single Mach node only (several nodes with a shared R and E can be
-//! given directly in the file).
+//! given directly in the file); without `lag_roots` or `lags` it takes 4 spaced roots.
+//!
+//! Fit range: `fit.k_max` limits the tabulated points the fit uses (the whole table by
+//! default); p-k keeps the whole table.
 
 use crate::error::Error;
 use crate::spec::{GafSpec, RfaKind, RfaModelSpec, TabulatedGafSpec};
 use faer::Mat;
 use flexair_aero::minstate::{MinStateFitOptions, fit_minimum_state};
-use flexair_aero::rfa::{LagRoots, RogerFitOptions, TabulatedGaf, auto_lag_roots, fit_roger};
+use flexair_aero::rfa::{
+    AutoLagOptions, LagRoots, RogerFitOptions, TabulatedGaf, auto_lag_roots, error_at, fit_roger,
+    fit_roger_auto,
+};
 
 /// Fit error of one node.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct NodeFitReport {
     /// Mach number.
     pub mach: f64,
-    /// max |Q_fit - Q|_ij / max |Q|_ij per entry (rows x cols).
+    /// max_k |Q_fit - Q|_ij(k) / ||Q(k)||_F per entry (rows x cols), over the fitted k.
     pub entry_max_rel: Vec<Vec<f64>>,
     /// Largest entry error.
     pub max_rel: f64,
-    /// Overall RMS relative error.
+    /// Overall RMS relative error over the fitted k.
     pub rms_rel: f64,
+    /// Lag roots of the fit (Roger: shared by all nodes; minimum-state: -diag(R)).
+    pub lag_roots: Vec<f64>,
+    /// How they were chosen: `given` (`fit.lag_roots`), `lags` (`fit.lags` spaced roots) or
+    /// `automatic`.
+    pub lag_choice: &'static str,
+    /// Largest tabulated k the fit used (`fit.k_max`, or the table's largest k).
+    pub k_fit_max: f64,
+    /// The norm-relative error ||Q_fit - Q||_F / ||Q||_F at each focus frequency (`fit.focus_k`
+    /// and the ones the caller adds, e.g. the p-k flutter k), Q interpolated by the natural
+    /// cubic spline between tabulated points.
+    pub focus: Vec<FocusError>,
+}
+
+/// The fit error at one reduced frequency.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct FocusError {
+    /// Reduced frequency.
+    pub k: f64,
+    /// ||Q_fit(ik) - Q(ik)||_F / ||Q(ik)||_F.
+    pub error: f64,
+}
+
+/// The candidates of an automatic lag choice.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct AutoChoice {
+    /// Candidate lag-root sets tried.
+    pub candidates: usize,
+    /// The best score per number of lags, `[lags, score]`.
+    pub by_count: Vec<(usize, f64)>,
+    /// The chosen candidate's score.
+    pub score: f64,
+}
+
+/// Everything a fit produces: the models (for `gaf.unsteady.models`), the error report per
+/// node and, for an automatic lag choice, its candidates.
+#[derive(Debug, Clone)]
+pub struct FitOutcome {
+    /// One model per tabulated node.
+    pub models: Vec<RfaModelSpec>,
+    /// One report per node.
+    pub reports: Vec<NodeFitReport>,
+    /// The automatic choice, if the lags were chosen automatically.
+    pub auto: Option<AutoChoice>,
 }
 
 /// GAF columns of rigid-motion inputs (the gust columns `gust_w.Z`, `gust_v.Z` are treated
@@ -116,8 +172,33 @@ fn refit_without_rates(
 }
 
 /// Fit every tabulated node of `gaf.unsteady`; returns the models (to be stored in
-/// `gaf.unsteady.models`) and the error report per node.
+/// `gaf.unsteady.models`) and the error report per node ([`fit_with`] without extra focus
+/// frequencies).
 pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Error> {
+    let o = fit_with(gaf, &[])?;
+    Ok((o.models, o.reports))
+}
+
+/// The table limited to `k <= k_max` (relative tolerance 1e-12), with the matching weights.
+fn limit(d: &TabulatedGaf, w: Option<&Vec<f64>>, k_max: f64) -> (TabulatedGaf, Option<Vec<f64>>) {
+    let n = d.k.iter().filter(|&&k| k <= k_max * (1.0 + 1e-12)).count();
+    let t = TabulatedGaf {
+        k: d.k[..n].to_vec(),
+        q: d.q[..n].to_vec(),
+    };
+    let w = w.map(|w| {
+        if w.len() == d.len() {
+            w[..n].to_vec()
+        } else {
+            w.clone() // the fit reports the length mismatch
+        }
+    });
+    (t, w)
+}
+
+/// [`fit`], also reporting the error at `extra_focus` (e.g. the flutter k of a p-k solution;
+/// they do not steer the automatic choice, `fit.focus_k` does), and the automatic choice.
+pub fn fit_with(gaf: &GafSpec, extra_focus: &[f64]) -> Result<FitOutcome, Error> {
     let u = gaf
         .unsteady
         .as_ref()
@@ -151,12 +232,89 @@ pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Err
         }
         data.push(d);
     }
-    let k_max = data.iter().map(|d| d.k[d.len() - 1]).fold(0.0, f64::max);
+    let full = data.clone();
     let f = &u.fit;
-    let roots = match &f.lag_roots {
-        Some(r) => r.clone(),
-        None => auto_lag_roots(k_max, f.lags.unwrap_or(4))
-            .map_err(aero_err("gaf.unsteady.fit.lags".into()))?,
+    // The fitted range.
+    let table_k_max = data.iter().map(|d| d.k[d.len() - 1]).fold(0.0, f64::max);
+    let k_fit = match f.k_max {
+        None => table_k_max,
+        Some(km) => {
+            let k_min = data.iter().map(|d| d.k[0]).fold(f64::INFINITY, f64::min);
+            if !(km.is_finite() && km > 0.0) {
+                return Err(Error::invalid(
+                    "gaf.unsteady.fit.k_max",
+                    format!("must be a finite positive reduced frequency, found {km}"),
+                ));
+            }
+            if km < k_min {
+                return Err(Error::invalid(
+                    "gaf.unsteady.fit.k_max",
+                    format!("{km} is below the smallest tabulated k ({k_min}): nothing to fit"),
+                ));
+            }
+            km.min(table_k_max)
+        }
+    };
+    let mut weights = f.weights.clone();
+    if f.k_max.is_some() {
+        let mut limited = Vec::with_capacity(data.len());
+        for d in &data {
+            let (t, w) = limit(d, f.weights.as_ref(), k_fit);
+            limited.push(t);
+            weights = w;
+        }
+        data = limited;
+    }
+    let focus_k = f.focus_k.clone().unwrap_or_default();
+    for (i, &k) in focus_k.iter().enumerate() {
+        if !(k.is_finite() && k >= 0.0) {
+            return Err(Error::invalid(
+                format!("gaf.unsteady.fit.focus_k[{i}]"),
+                format!("must be a finite reduced frequency >= 0, found {k}"),
+            ));
+        }
+    }
+    let mut report_k = focus_k.clone();
+    report_k.extend_from_slice(extra_focus);
+    let exact_at_zero = f.exact_at_zero.unwrap_or(true);
+    let data_k_max = data.iter().map(|d| d.k[d.len() - 1]).fold(0.0, f64::max);
+    let mut auto = None;
+    let mut auto_fits = None;
+    let (roots, lag_choice) = match (&f.lag_roots, f.lags, u.kind) {
+        (Some(r), _, _) => (r.clone(), "given"),
+        (None, Some(n), _) => (
+            auto_lag_roots(data_k_max, n).map_err(aero_err("gaf.unsteady.fit.lags".into()))?,
+            "lags",
+        ),
+        (None, None, RfaKind::MinimumState) => (
+            auto_lag_roots(data_k_max, 4).map_err(aero_err("gaf.unsteady.fit".into()))?,
+            "lags",
+        ),
+        (None, None, RfaKind::Roger) => {
+            let base = RogerFitOptions {
+                lag_roots: LagRoots::Given(vec![]),
+                exact_at_zero,
+                match_k: f.match_k,
+                weights: weights.clone(),
+            };
+            let a = fit_roger_auto(
+                &data,
+                &base,
+                &AutoLagOptions {
+                    focus_k: focus_k.clone(),
+                    ..Default::default()
+                },
+            )
+            .map_err(aero_err("gaf.unsteady.tabulated".into()))?;
+            auto = Some(AutoChoice {
+                candidates: a.candidates,
+                by_count: a.by_count.clone(),
+                score: a.criterion,
+            });
+            let roots = a.fits[0].model.lag_roots().to_vec();
+            auto_fits = Some(a.fits);
+            (roots, "automatic")
+        }
     };
     let mut models = Vec::new();
     let mut reports = Vec::new();
@@ -164,9 +322,9 @@ pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Err
         RfaKind::Roger => {
             let opts = RogerFitOptions {
                 lag_roots: LagRoots::Given(roots.clone()),
-                exact_at_zero: f.exact_at_zero.unwrap_or(true),
+                exact_at_zero,
                 match_k: f.match_k,
-                weights: f.weights.clone(),
+                weights: weights.clone(),
             };
             let rigid: Vec<usize> = gaf
                 .inputs
@@ -180,8 +338,11 @@ pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Err
                 .map(|(c, _)| c)
                 .collect();
             for (i, d) in data.iter().enumerate() {
-                let mut fit = fit_roger(d, &opts)
-                    .map_err(aero_err(format!("gaf.unsteady.tabulated[{i}]")))?;
+                let mut fit = match &auto_fits {
+                    Some(fits) => fits[i].clone(),
+                    None => fit_roger(d, &opts)
+                        .map_err(aero_err(format!("gaf.unsteady.tabulated[{i}]")))?,
+                };
                 // Rigid-motion columns take no A1/A2 in the time domain (their rates are the
                 // p_nd, q_nd, r_nd inputs): zero them and report the error of what is used.
                 let mut a: Vec<Mat<f64>> = fit.model.a().to_vec();
@@ -220,11 +381,17 @@ pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Err
                     d: None,
                     e: None,
                 });
+                let model = flexair_aero::rfa::RogerModel::new(roots.clone(), a.clone())
+                    .map_err(aero_err(format!("gaf.unsteady.tabulated[{i}]")))?;
                 reports.push(NodeFitReport {
                     mach: u.tabulated[i].mach,
                     entry_max_rel: rows(&fit.report.entry_max_rel),
                     max_rel: fit.report.max_rel,
                     rms_rel: fit.report.rms_rel,
+                    lag_roots: roots.clone(),
+                    lag_choice,
+                    k_fit_max: d.k[d.len() - 1],
+                    focus: focus_errors(&full[i], |k| model.eval(k), &report_k),
                 });
             }
         }
@@ -237,8 +404,8 @@ pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Err
             }
             let opts = MinStateFitOptions {
                 lag_roots: LagRoots::Given(roots.clone()),
-                weights: f.weights.clone(),
-                exact_at_zero: f.exact_at_zero.unwrap_or(true),
+                weights: weights.clone(),
+                exact_at_zero,
                 ..Default::default()
             };
             let fit = fit_minimum_state(&data[0], &opts)
@@ -260,8 +427,29 @@ pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Err
                 entry_max_rel: rows(&fit.report.entry_max_rel),
                 max_rel: fit.report.max_rel,
                 rms_rel: fit.report.rms_rel,
+                lag_roots: roots.clone(),
+                lag_choice,
+                k_fit_max: data[0].k[data[0].len() - 1],
+                focus: focus_errors(&full[0], |k| m.eval(k), &report_k),
             });
         }
     }
-    Ok((models, reports))
+    Ok(FitOutcome {
+        models,
+        reports,
+        auto,
+    })
+}
+
+/// The error at each focus frequency against the whole table.
+fn focus_errors(
+    full: &TabulatedGaf,
+    eval: impl FnMut(f64) -> flexair_aero::complex::CMat,
+    ks: &[f64],
+) -> Vec<FocusError> {
+    error_at(full, eval, ks)
+        .into_iter()
+        .zip(ks)
+        .map(|(error, &k)| FocusError { k, error })
+        .collect()
 }

@@ -36,6 +36,7 @@ use crate::unsteady_fit::tabulated;
 use faer::{Mat, c64};
 use flexair_aero::complex::CMat;
 use flexair_aero::pk_method::{PkOptions, PkRoot, StructuralModel, pk_solve, pk_sweep};
+use flexair_aero::spline::{eval as spline_eval, natural_second as spline_second};
 use std::cell::Cell;
 
 /// Natural cubic spline data of one Mach node (entries of the modal Q).
@@ -47,55 +48,6 @@ struct Node {
     values: Vec<Vec<f64>>,
     /// Second derivatives, same layout.
     second: Vec<Vec<f64>>,
-}
-
-fn spline_second(k: &[f64], y: &[f64]) -> Vec<f64> {
-    let m = k.len();
-    let mut s = vec![0.0; m];
-    if m < 3 {
-        return s;
-    }
-    // Tridiagonal system for the interior second derivatives (natural ends), Thomas algorithm.
-    let mut c = vec![0.0; m];
-    let mut d = vec![0.0; m];
-    for i in 1..m - 1 {
-        let h0 = k[i] - k[i - 1];
-        let h1 = k[i + 1] - k[i];
-        let a = h0 / 6.0;
-        let b = (h0 + h1) / 3.0;
-        let cc = h1 / 6.0;
-        let r = (y[i + 1] - y[i]) / h1 - (y[i] - y[i - 1]) / h0;
-        let denom = b - a * c[i - 1];
-        c[i] = cc / denom;
-        d[i] = (r - a * d[i - 1]) / denom;
-    }
-    for i in (1..m - 1).rev() {
-        s[i] = d[i] - c[i] * s[i + 1];
-    }
-    s
-}
-
-fn spline_eval(k: &[f64], y: &[f64], s: &[f64], x: f64) -> f64 {
-    let m = k.len();
-    if m == 1 {
-        return y[0];
-    }
-    if x >= k[m - 1] {
-        let h = k[m - 1] - k[m - 2];
-        let slope = (y[m - 1] - y[m - 2]) / h + h * (s[m - 2] + 2.0 * s[m - 1]) / 6.0;
-        return y[m - 1] + slope * (x - k[m - 1]);
-    }
-    if x <= k[0] {
-        let h = k[1] - k[0];
-        let slope = (y[1] - y[0]) / h - h * (2.0 * s[0] + s[1]) / 6.0;
-        return y[0] + slope * (x - k[0]);
-    }
-    let j = k.partition_point(|&v| v <= x).clamp(1, m - 1);
-    let i = j - 1;
-    let h = k[j] - k[i];
-    let a = (k[j] - x) / h;
-    let b = (x - k[i]) / h;
-    a * y[i] + b * y[j] + ((a * a * a - a) * s[i] + (b * b * b - b) * s[j]) * h * h / 6.0
 }
 
 impl Node {

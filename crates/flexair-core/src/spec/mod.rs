@@ -717,22 +717,33 @@ pub struct UnsteadySpec {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FitSpec {
-    /// Lag roots beta_l (reduced, > 0). Default: `lags` roots spaced automatically over the
-    /// tabulated reduced frequencies.
+    /// Lag roots beta_l (reduced, > 0). Default: chosen automatically with `lags` (when given,
+    /// `lags` roots beta_l = 1.7 k_max (l/(lags+1))^2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lag_roots: Option<Vec<f64>>,
-    /// Number of lags when `lag_roots` is not given. Default 4.
+    /// Number of lags when `lag_roots` is not given. Default: chosen automatically (Roger: 2 to
+    /// 6 lags and their roots by the fit error, docs/aircraft-format.md; minimum-state: 4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lags: Option<usize>,
     /// Match Q(0) exactly (Roger). Default true.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub exact_at_zero: Option<bool>,
-    /// Match Q exactly at this reduced frequency (Roger; must be tabulated).
+    /// Match Q exactly at this reduced frequency (Roger; inside the fitted range, interpolated
+    /// by a natural cubic spline in k between tabulated points).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub match_k: Option<f64>,
-    /// Weight per tabulated reduced frequency.
+    /// Weight per tabulated reduced frequency (all of the table, also those above `k_max`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weights: Option<Vec<f64>>,
+    /// Largest tabulated reduced frequency the fit uses (default: all of them). p-k still uses
+    /// the whole table, so a wide table for p-k need not degrade the fit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_max: Option<f64>,
+    /// Reduced frequencies where the fit error matters most (e.g. the flutter k of a p-k
+    /// solution): the automatic lag choice weights the error around them, and the fit
+    /// report gives the error at each. Default: none (the whole fitted range counts alike).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub focus_k: Option<Vec<f64>>,
 }
 
 /// Q(ik) at one Mach number: `real[i]` and `imag[i]` are the rows x cols matrices at `k[i]`.

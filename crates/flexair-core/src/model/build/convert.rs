@@ -60,7 +60,7 @@ fn aero_error_path(base: &str, e: &AeroError) -> String {
         | AeroError::DuplicateLagRoot { .. }
         | AeroError::Underdetermined { .. }
         | AeroError::ZeroFrequencyMissing { .. }
-        | AeroError::MatchFrequencyNotTabulated { .. }
+        | AeroError::MatchFrequencyOutOfRange { .. }
         | AeroError::InvalidWeight { .. }
         | AeroError::InvalidParameter { .. }
         | AeroError::Singular { .. }

@@ -580,15 +580,24 @@ fn fit_on_load(g: &GafSpec) -> Result<(Vec<RfaModelSpec>, String), String> {
             let errors: Vec<String> = reports
                 .iter()
                 .map(|r| {
+                    let focus: String = r
+                        .focus
+                        .iter()
+                        .map(|f| format!(", error {:.3e} at k = {}", f.error, f.k))
+                        .collect();
                     format!(
-                        "Mach {}: largest entry error {:.3e}, rms {:.3e}",
+                        "Mach {}: largest entry error {:.3e}, rms {:.3e}{focus}",
                         r.mach, r.max_rel, r.rms_rel
                     )
                 })
                 .collect();
+            let choice = reports.first().map_or("", |r| match r.lag_choice {
+                "automatic" => " chosen automatically",
+                _ => "",
+            });
             let note = format!(
-                "gaf: only tabulated Q(ik) in the file: fitted on load ({} with {lags} lags, as \
-                 `flexair fit-aero` would; {}); store the fit with `flexair fit-aero` to skip \
+                "gaf: only tabulated Q(ik) in the file: fitted on load ({} with {lags} lags{choice}, \
+                 as `flexair fit-aero` would; {}); store the fit with `flexair fit-aero` to skip \
                  this and to review it",
                 match kind {
                     RfaKind::Roger => "Roger",

@@ -47,12 +47,22 @@
 //! rule of thumb that spreads the roots over the tabulated range, denser at low
 //! `k` where unsteady lags matter most.
 //!
+//! Automatic lag choice ([`fit_roger_auto`]): the number of lags and the roots chosen from
+//! candidate sets ([`lag_root_candidates`]: quadratic spacings `c k_max (l/(n+1))^2` and
+//! geometric spacings, for `n = 2..6`) by the weighted RMS over the tabulated `k` of the
+//! norm-relative error `||Q_fit(ik) - Q(ik)||_F / ||Q(ik)||_F` ([`auto_criterion`], weights
+//! [`focus_weight`] around optional focus frequencies); a larger `n` must lower that score
+//! below [`AUTO_MORE_LAGS_GAIN`] times the current choice's, and none is tried once it is at or
+//! below [`AUTO_GOOD_ENOUGH`].
+//!
 //! # Fit error
 //!
-//! Per entry: `e_ij = max_m |Q_fit,ij(ik_m) - Q_ij(ik_m)| / max_m |Q_ij(ik_m)|`
-//! (the absolute error when the entry is zero at every `k`); overall:
+//! Per entry: `e_ij = max_m |Q_fit,ij(ik_m) - Q_ij(ik_m)| / ||Q(ik_m)||_F`, relative to the
+//! whole matrix at that `k` (the absolute error where the matrix is zero); overall:
 //! `rms = sqrt(sum_{ij,m} |Q_fit - Q|^2 / sum_{ij,m} |Q|^2)` (unweighted), and
-//! `max = max_ij e_ij`.
+//! `max = max_ij e_ij`. At given reduced frequencies ([`error_at`]): the norm-relative
+//! `||Q_fit(ik) - Q(ik)||_F / ||Q(ik)||_F`, `Q` interpolated by [`GafSpline`] between
+//! tabulated points.
 //!
 //! # Lag-state realisation
 //!

@@ -49,9 +49,9 @@ fn commented_table_only() -> String {
             "# Generalized aerodynamic forces, in the normal modes.\n[gaf]\n",
         )
         .replace("fit = { lags = 4, exact_at_zero = true }\n", "")
-        .replace("[[gaf.unsteady.tabulated]]\n", "[[gaf.unsteady.tabulated]]   # exact Theodorsen\n");
+        .replace("[[gaf.unsteady.tabulated]]\n", "[[gaf.unsteady.tabulated]]   # the table, Mach 0.3\n");
     assert_eq!(t.matches("# one metre").count(), 1);
-    assert_eq!(t.matches("# exact Theodorsen").count(), 1);
+    assert_eq!(t.matches("# the table, Mach 0.3").count(), 1);
     t
 }
 

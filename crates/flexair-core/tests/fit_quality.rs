@@ -141,6 +141,16 @@ fn the_default_fit_agrees_with_pk_on_every_shipped_table() {
         row.print();
         rows.push(row);
     }
+    // The fit focused on p-k's flutter k (`fit.focus_k`, what `fit-aero --pk-altitude
+    // --pk-speeds` does).
+    let path = "tests/fixtures/typical_section.toml";
+    let focused = default_fit(path).replace(
+        "kind = \"roger\"\n",
+        &format!("kind = \"roger\"\nfit = {{ focus_k = [{:?}] }}\n", rows[0].k_pk),
+    );
+    let row = compare("typical_section.toml, fit.focus_k = p-k flutter k", &focused);
+    row.print();
+    rows.push(row);
     for r in &rows {
         assert!(r.lags.len() >= 2, "{}: {:?}", r.case, r.lags);
         assert!(r.dv().abs() < TOLERANCE, "{}: speed {:+.4e}", r.case, r.dv());

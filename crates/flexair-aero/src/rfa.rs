@@ -344,7 +344,11 @@ pub fn lag_root_candidates(k_max: f64, n: usize) -> Vec<Vec<f64>> {
     }
     let d = (n + 1) as f64;
     for c in AUTO_QUADRATIC_SCALES {
-        out.push((1..=n).map(|l| c * k_max * (l as f64 / d).powi(2)).collect());
+        out.push(
+            (1..=n)
+                .map(|l| c * k_max * (l as f64 / d).powi(2))
+                .collect(),
+        );
     }
     for (lo, hi) in AUTO_GEOMETRIC_SPANS {
         let (lo, hi) = (lo * k_max, hi * k_max);
@@ -363,7 +367,8 @@ pub fn lag_root_candidates(k_max: f64, n: usize) -> Vec<Vec<f64>> {
 pub const AUTO_QUADRATIC_SCALES: [f64; 5] = [0.6, 1.0, 1.7, 2.5, 3.5];
 
 /// Spans `(lo, hi)` (times the largest fitted `k`) of the geometric candidate spacings.
-pub const AUTO_GEOMETRIC_SPANS: [(f64, f64); 4] = [(0.02, 0.6), (0.05, 1.0), (0.1, 1.5), (0.2, 2.5)];
+pub const AUTO_GEOMETRIC_SPANS: [(f64, f64); 4] =
+    [(0.02, 0.6), (0.05, 1.0), (0.1, 1.5), (0.2, 2.5)];
 
 /// Relative width of the focus weight around each focus frequency (module docs).
 pub const FOCUS_WIDTH: f64 = 0.25;
@@ -465,10 +470,7 @@ pub fn fit_roger_auto(
             });
         }
     }
-    let k_max = data
-        .iter()
-        .map(|d| d.k[d.len() - 1])
-        .fold(0.0, f64::max);
+    let k_max = data.iter().map(|d| d.k[d.len() - 1]).fold(0.0, f64::max);
     let mut best: Option<(Vec<RogerFit>, f64)> = None;
     let mut by_count = Vec::new();
     let mut candidates = 0;
@@ -837,7 +839,11 @@ pub fn match_value(data: &TabulatedGaf, kc: f64) -> Result<(f64, CMat), AeroErro
         return Ok((data.k[idx], data.q[idx].clone()));
     }
     if !(kc.is_finite() && kc >= k_min && kc <= k_max) {
-        return Err(AeroError::MatchFrequencyOutOfRange { k: kc, k_min, k_max });
+        return Err(AeroError::MatchFrequencyOutOfRange {
+            k: kc,
+            k_min,
+            k_max,
+        });
     }
     Ok((kc, GafSpline::new(data).eval(kc)))
 }

@@ -9,8 +9,9 @@
 use faer::c64;
 use flexair_aero::complex::CMat;
 use flexair_aero::rfa::{
-    AUTO_GOOD_ENOUGH, AUTO_MORE_LAGS_GAIN, AutoLagOptions, GafSpline, LagRoots, RogerFitOptions, TabulatedGaf,
-    auto_criterion, error_at, fit_roger, fit_roger_auto, lag_root_candidates, match_value,
+    AUTO_GOOD_ENOUGH, AUTO_MORE_LAGS_GAIN, AutoLagOptions, GafSpline, LagRoots, RogerFitOptions,
+    TabulatedGaf, auto_criterion, error_at, fit_roger, fit_roger_auto, lag_root_candidates,
+    match_value,
 };
 use flexair_aero::typical_section::{Aerodynamics, TypicalSection};
 
@@ -100,7 +101,9 @@ fn an_exact_match_at_a_non_tabulated_k_uses_the_interpolated_table() {
         .unwrap();
         let e_match = rel(&f.model.eval(kc), &exact(kc));
         let e_free = rel(&free.model.eval(kc), &exact(kc));
-        eprintln!("match at k = {kc}: error vs Theodorsen {e_match:.3e} (unconstrained {e_free:.3e})");
+        eprintln!(
+            "match at k = {kc}: error vs Theodorsen {e_match:.3e} (unconstrained {e_free:.3e})"
+        );
         assert!(e_match < 2e-4, "{e_match:e}");
         assert!(e_match < 0.1 * e_free, "{e_match:e} vs {e_free:e}");
         // The error report at that k says the same (against the interpolated table).
@@ -167,6 +170,9 @@ fn the_automatic_choice_takes_the_best_candidate_by_its_rule() {
             }
         }
         assert_eq!(chosen, n, "{best:?}");
-        eprintln!("focus {focus:?}: {n} lags {roots:?}, score {:.3e}, by count {:?}", a.criterion, a.by_count);
+        eprintln!(
+            "focus {focus:?}: {n} lags {roots:?}, score {:.3e}, by count {:?}",
+            a.criterion, a.by_count
+        );
     }
 }

@@ -5,8 +5,8 @@
 //! `gaf.unsteady.models` is replaced (or added after the tables of `gaf.unsteady`),
 //! `gaf.quasi_steady` removed and, with `--lags`, `gaf.unsteady.fit.lags` set; every other
 //! byte of the file, comments and ordering included, stays. YAML (in or out), a change of
-//! format, or `--set` (whose changed values must be in the output) write the whole spec anew,
-//! without the file's comments.
+//! format, `--set` (whose changed values must be in the output), or a `[gaf]` or
+//! `[gaf.unsteady]` written inline write the whole spec anew, without the file's comments.
 
 use crate::setflags::SetFlags;
 use clap::Args;
@@ -131,15 +131,20 @@ pub fn run(a: FitAeroArgs) -> Result<(), Error> {
         .map(|(p, v)| format!(" --set {p}={v}"))
         .collect();
     let command = format!("flexair fit-aero {}{sets}", a.file.display());
-    let in_place = format == Format::Toml
-        && loc.format == Format::Toml
-        && a.set.set.is_empty();
-    let text = if in_place {
-        let note = format!(
-            "# gaf.unsteady.models written by `{command}`: fitted to gaf.unsteady.tabulated ({}).",
-            summary(&outcome)
-        );
-        models_in_place(&loc.source, &outcome.models, a.lags, &note)?
+    // In place where the file allows it (TOML to TOML, no --set, `[gaf]` and
+    // `[gaf.unsteady]` written as tables, not inline); else the whole spec anew.
+    let edited = (format == Format::Toml && loc.format == Format::Toml && a.set.set.is_empty())
+        .then(|| {
+            let note = format!(
+                "# gaf.unsteady.models written by `{command}`: fitted to gaf.unsteady.tabulated ({}).",
+                summary(&outcome)
+            );
+            models_in_place(&loc.source, &outcome.models, a.lags, &note).ok()
+        })
+        .flatten();
+    let in_place = edited.is_some();
+    let text = if let Some(t) = edited {
+        t
     } else {
         let body = match format {
             Format::Yaml => serde_saphyr::to_string(&spec)

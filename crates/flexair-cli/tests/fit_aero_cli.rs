@@ -27,11 +27,7 @@ fn flexair_in(dir: &Path, args: &[&str]) -> Output {
 }
 
 fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     String::from_utf8_lossy(&o.stdout).to_string()
 }
 
@@ -41,7 +37,11 @@ fn commented_table_only() -> String {
     let text = std::fs::read_to_string(root("tests/fixtures/typical_section.toml")).unwrap();
     let a = text.find("# Roger fit at Mach").unwrap();
     let b = text.find("[initial]").unwrap();
-    let t = format!("{}# the level state of the clamped analysis\n{}", &text[..a], &text[b..]);
+    let t = format!(
+        "{}# the level state of the clamped analysis\n{}",
+        &text[..a],
+        &text[b..]
+    );
     let t = t
         .replace("span_m = 1.0\n", "span_m   =  1.0   # one metre of span\n")
         .replace(
@@ -49,7 +49,10 @@ fn commented_table_only() -> String {
             "# Generalized aerodynamic forces, in the normal modes.\n[gaf]\n",
         )
         .replace("fit = { lags = 4, exact_at_zero = true }\n", "")
-        .replace("[[gaf.unsteady.tabulated]]\n", "[[gaf.unsteady.tabulated]]   # the table, Mach 0.3\n");
+        .replace(
+            "[[gaf.unsteady.tabulated]]\n",
+            "[[gaf.unsteady.tabulated]]   # the table, Mach 0.3\n",
+        );
     assert_eq!(t.matches("# one metre").count(), 1);
     assert_eq!(t.matches("# the table, Mach 0.3").count(), 1);
     t
@@ -80,7 +83,10 @@ fn fit_aero_keeps_the_files_comments_and_ordering() {
     let start = out
         .find("\n# gaf.unsteady.models written by `flexair fit-aero t.toml`")
         .expect("the models' comment");
-    let end = start + out[start..].find("\n# the level state").expect("[initial] kept");
+    let end = start
+        + out[start..]
+            .find("\n# the level state")
+            .expect("[initial] kept");
     let block = &out[start..end];
     assert_eq!(format!("{}{}", &out[..start], &out[end..]), input);
     assert_eq!(block.matches("[[gaf.unsteady.models]]").count(), 1);
@@ -107,7 +113,9 @@ fn fit_aero_keeps_the_files_comments_and_ordering() {
     // --lags sets gaf.unsteady.fit.lags and uses the spaced roots.
     let json = ok(&flexair_in(
         &d,
-        &["fit-aero", "t.toml", "--out", "h.toml", "--lags", "3", "--json"],
+        &[
+            "fit-aero", "t.toml", "--out", "h.toml", "--lags", "3", "--json",
+        ],
     ));
     let j: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(j["nodes"][0]["lag_choice"], "lags");

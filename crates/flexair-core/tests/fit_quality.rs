@@ -146,18 +146,43 @@ fn the_default_fit_agrees_with_pk_on_every_shipped_table() {
     let path = "tests/fixtures/typical_section.toml";
     let focused = default_fit(path).replace(
         "kind = \"roger\"\n",
-        &format!("kind = \"roger\"\nfit = {{ focus_k = [{:?}] }}\n", rows[0].k_pk),
+        &format!(
+            "kind = \"roger\"\nfit = {{ focus_k = [{:?}] }}\n",
+            rows[0].k_pk
+        ),
     );
-    let row = compare("typical_section.toml, fit.focus_k = p-k flutter k", &focused);
+    // `check` (the note of the fit on load) names the choice and the error at the focus.
+    let a = load_aircraft_str("focused.toml", &focused, Format::Toml).unwrap();
+    let note = &a.model.notes[0];
+    assert!(note.contains("lags chosen automatically"), "{note}");
+    assert!(note.contains(&format!("at k = {}", rows[0].k_pk)), "{note}");
+    let row = compare(
+        "typical_section.toml, fit.focus_k = p-k flutter k",
+        &focused,
+    );
     row.print();
     rows.push(row);
     for r in &rows {
         assert!(r.lags.len() >= 2, "{}: {:?}", r.case, r.lags);
-        assert!(r.dv().abs() < TOLERANCE, "{}: speed {:+.4e}", r.case, r.dv());
-        assert!(r.df().abs() < TOLERANCE, "{}: frequency {:+.4e}", r.case, r.df());
+        assert!(
+            r.dv().abs() < TOLERANCE,
+            "{}: speed {:+.4e}",
+            r.case,
+            r.dv()
+        );
+        assert!(
+            r.df().abs() < TOLERANCE,
+            "{}: frequency {:+.4e}",
+            r.case,
+            r.df()
+        );
         // Divergence: A0 = Q(0) exactly, so both find the same static divergence.
         let (s, p) = (r.d_ss.unwrap(), r.d_pk.unwrap());
-        assert!((s / p - 1.0).abs() < 1e-4, "{}: divergence {s} vs {p}", r.case);
+        assert!(
+            (s / p - 1.0).abs() < 1e-4,
+            "{}: divergence {s} vs {p}",
+            r.case
+        );
     }
     // The fixture's explicit 4-lag fit stays as it was (the user's choice is kept): 0.33 %.
     let explicit = std::fs::read_to_string(root("tests/fixtures/typical_section.toml")).unwrap();
@@ -207,8 +232,12 @@ fn modal_q(k: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
         }
         v
     };
-    let re = (0..2).map(|r| (0..2).map(|c| m(r, c).re).collect()).collect();
-    let im = (0..2).map(|r| (0..2).map(|c| m(r, c).im).collect()).collect();
+    let re = (0..2)
+        .map(|r| (0..2).map(|c| m(r, c).re).collect())
+        .collect();
+    let im = (0..2)
+        .map(|r| (0..2).map(|c| m(r, c).im).collect())
+        .collect();
     (re, im)
 }
 
@@ -231,7 +260,16 @@ fn a_wide_table_does_not_degrade_the_fit_with_a_fit_range() {
     let base = default_fit("tests/fixtures/typical_section_clamped.toml");
     // The modal table written here reproduces the fixture's (the same modes and Theodorsen).
     let spec = load_aircraft_str("t.toml", &base, Format::Toml).unwrap();
-    let t = &spec.source.spec.gaf.as_ref().unwrap().unsteady.as_ref().unwrap().tabulated[0];
+    let t = &spec
+        .source
+        .spec
+        .gaf
+        .as_ref()
+        .unwrap()
+        .unsteady
+        .as_ref()
+        .unwrap()
+        .tabulated[0];
     for (i, &k) in t.k.iter().enumerate() {
         let (re, im) = modal_q(k);
         for r in 0..2 {
@@ -276,5 +314,8 @@ fn a_wide_table_does_not_degrade_the_fit_with_a_fit_range() {
     assert_eq!(cut.lags, narrow.lags);
     assert!((cut.v_ss / narrow.v_ss - 1.0).abs() < 1e-9);
     assert!(cut.dv().abs() < TOLERANCE && cut.df().abs() < TOLERANCE);
-    assert!((cut.v_pk / narrow.v_pk - 1.0).abs() < 1e-5, "p-k on the wide table");
+    assert!(
+        (cut.v_pk / narrow.v_pk - 1.0).abs() < 1e-5,
+        "p-k on the wide table"
+    );
 }

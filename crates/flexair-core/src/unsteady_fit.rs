@@ -10,7 +10,7 @@
 //! roots are chosen automatically ([`flexair_aero::rfa::fit_roger_auto`]: the candidate
 //! spacings of every count fitted to every node, scored by the weighted RMS of the
 //! norm-relative error over the fitted k, weighted around `fit.focus_k` when given; a count
-//! with more lags must lower the score by 20 %).
+//! with more lags must lower the score by 20 %, and none is tried once it is at most 1e-3).
 //! Minimum-state: E is fitted together with D and differs per node, so `fit-aero` fits
 //! minimum-state models for a single Mach node only (several nodes with a shared R and E can be
 //! given directly in the file); without `lag_roots` or `lags` it takes 4 spaced roots.

@@ -54,27 +54,8 @@ pub fn run(a: FitAeroArgs) -> Result<(), Error> {
     )?;
     let format = Format::from_path(&out).unwrap_or(Format::Toml);
     let loc = a.set.load_spec(&a.file)?;
-    let mut spec = loc.spec.clone();
-    let gaf = spec
-        .gaf
-        .as_mut()
-        .ok_or_else(|| Error::invalid("gaf", "the file has no [gaf] section"))?;
-    if let (Some(n), Some(u)) = (a.lags, gaf.unsteady.as_mut()) {
-        u.fit.lags = Some(n);
-    }
-    let (models, reports) = flexair_core::unsteady_fit::fit(gaf)?;
-    if let Some(u) = gaf.unsteady.as_mut() {
-        u.models = models;
-    }
-    gaf.quasi_steady = None;
-    let text = match format {
-        Format::Yaml => {
-            serde_saphyr::to_string(&spec).map_err(|e| Error::invalid("output", e.to_string()))?
-        }
-        Format::Toml => {
-            toml::to_string(&spec).map_err(|e| Error::invalid("output", e.to_string()))?
-        }
-    };
+    let (spec, reports) = flexair_core::unsteady_fit::fit_aircraft(&loc.spec, a.lags)?;
+    let text = flexair_core::unsteady_fit::spec_text(&spec, format)?;
     let sets: String = a
         .set
         .set

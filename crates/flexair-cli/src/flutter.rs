@@ -3,7 +3,7 @@
 use crate::output::num;
 use clap::Args;
 use flexair_core::Error;
-use flexair_core::flutter::job::{FlutterJob, Method as JobMethod, Speeds, Verify};
+use flexair_core::flutter::job::{FlutterJob, Method as JobMethod, Speeds, Verify, describe};
 use flexair_core::flutter::worst::{ParameterRange, VerifySettings};
 use flexair_core::flutter::{
     self, FlutterOptions, FlutterResult, InstabilityKind, SweepParameter, plots,
@@ -101,36 +101,10 @@ pub struct FlutterArgs {
     pub strict: bool,
 }
 
-/// Parse `START:STOP:STEP` (inclusive of STOP within 1e-9 of a step) or a single number.
+/// Parse `START:STOP:STEP` (inclusive of STOP within 1e-9 of a step) or a single number
+/// ([`flexair_core::flutter::job::parse_range`]).
 pub fn parse_range(flag: &str, s: &str) -> Result<Vec<f64>, Error> {
-    let bad = |m: String| Error::invalid(format!("--{flag} `{s}`"), m);
-    let nums: Vec<f64> = s
-        .split(':')
-        .map(|t| {
-            t.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| bad(format!("`{t}` is not a finite number")))
-        })
-        .collect::<Result<_, _>>()?;
-    match nums.as_slice() {
-        [v] => Ok(vec![*v]),
-        [a, b, st] => {
-            if !(*st > 0.0) {
-                return Err(bad(format!("STEP must be positive, found {st}")));
-            }
-            if !(b >= a) {
-                return Err(bad(format!("STOP must be >= START, found {b} < {a}")));
-            }
-            let n = ((b - a) / st + 1e-9).floor() as usize + 1;
-            if n > 100_000 {
-                return Err(bad(format!("{n} points; at most 100000")));
-            }
-            Ok((0..n).map(|i| a + i as f64 * st).collect())
-        }
-        _ => Err(bad("expected START:STOP:STEP or a single value".into())),
-    }
+    flexair_core::flutter::job::parse_range(&format!("--{flag}"), s)
 }
 
 /// Check every file the command will write before any work: the plots (.svg) and the
@@ -174,127 +148,6 @@ fn verify_logs(prefix: &str) -> [PathBuf; 2] {
         PathBuf::from(format!("{prefix}-below.mcap")),
         PathBuf::from(format!("{prefix}-above.mcap")),
     ]
-}
-
-fn sweep_json(r: &FlutterResult) -> serde_json::Value {
-    let gain = matches!(r.parameter, SweepParameter::Gain { .. });
-    let pts: Vec<serde_json::Value> = r
-        .points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let modes: Vec<serde_json::Value> = r
-                .modes
-                .iter()
-                .map(|m| {
-                    serde_json::json!({
-                        "mode": m.name,
-                        "frequency_hz": m.frequency_hz(i),
-                        "damping_ratio": m.damping_ratio(i),
-                        "re": m.values[i].0,
-                        "im": m.values[i].1,
-                    })
-                })
-                .collect();
-            let mut o = serde_json::json!({
-                "airspeed_m_s": p.airspeed,
-                "mach": p.mach,
-                "qbar_pa": p.qbar,
-                "modes": modes,
-            });
-            if gain {
-                o["gain"] = serde_json::json!(p.parameter);
-            }
-            o
-        })
-        .collect();
-    serde_json::json!(pts)
-}
-
-fn describe(r: &FlutterResult, loop_name: &str) -> String {
-    let (lo, hi) = r.range();
-    let (lo, hi) = (num(lo), num(hi));
-    let what = match &r.parameter {
-        SweepParameter::Airspeed => format!("between {lo} and {hi} m/s"),
-        SweepParameter::Gain { law, airspeed } => {
-            format!(
-                "for gains of `{law}` between {lo} and {hi} at {} m/s",
-                num(*airspeed)
-            )
-        }
-    };
-    let cfg = format!(
-        "{}, {loop_name} loop, altitude {} m",
-        if r.clamped { "clamped" } else { "free-free" },
-        num(r.altitude)
-    );
-    let unit = if matches!(r.parameter, SweepParameter::Gain { .. }) {
-        ""
-    } else {
-        " m/s"
-    };
-    let mut parts = Vec::new();
-    match r.flutter() {
-        Some(f) => parts.push(format!(
-            "flutter at {:.4}{unit} ({:.4} Hz, `{}`)",
-            f.parameter, f.frequency_hz, f.mode
-        )),
-        None => parts.push(format!("no flutter {what}")),
-    }
-    match r.divergence() {
-        Some(d) => parts.push(format!(
-            "divergence at {:.4}{unit} (`{}`)",
-            d.parameter, d.mode
-        )),
-        None => parts.push(format!("no divergence {what}")),
-    }
-    let mut m = format!("{} ({cfg})", parts.join("; "));
-    if !r.unstable_at_start.is_empty() {
-        m.push_str(&format!(
-            "; unstable from the first point (not searched): {}",
-            r.unstable_at_start.join(", ")
-        ));
-    }
-    m
-}
-
-fn result_json(
-    a: &FlutterArgs,
-    r: &FlutterResult,
-    loop_name: &str,
-    method: &str,
-) -> serde_json::Value {
-    let f = r.flutter();
-    let d = r.divergence();
-    let gain = matches!(r.parameter, SweepParameter::Gain { .. });
-    let mut j = serde_json::json!({
-        "file": a.file.display().to_string(),
-        "method": method,
-        "clamped": r.clamped,
-        "loop": loop_name,
-        "altitude_m": r.altitude,
-        "parameter": r.parameter,
-        "tolerance": r.tolerance,
-        "flutter_speed": f.map(|i| i.airspeed),
-        "flutter_mach": f.map(|i| i.mach),
-        "flutter_frequency_hz": f.map(|i| i.frequency_hz),
-        "mode": f.map(|i| i.mode.clone()),
-        "dominant_mode": f.and_then(|i| i.dominant_mode.clone()),
-        "divergence_speed": d.map(|i| i.airspeed),
-        "divergence_mode": d.map(|i| i.mode.clone()),
-        "message": describe(r, loop_name),
-        "instabilities": r.instabilities,
-        "unstable_at_start": r.unstable_at_start,
-        "warnings": r.warnings,
-        "skipped": r.skipped,
-        "eigensolver": r.eigensolver,
-        "sweep": sweep_json(r),
-    });
-    if gain {
-        j["flutter_gain"] = serde_json::json!(f.map(|i| i.parameter));
-        j["divergence_gain"] = serde_json::json!(d.map(|i| i.parameter));
-    }
-    j
 }
 
 fn print_result(r: &FlutterResult, loop_name: &str, method: &str) -> Result<(), Error> {
@@ -475,23 +328,7 @@ pub fn run(a: FlutterArgs) -> Result<(), Error> {
     }
     let (worst, runs) = (report.worst.clone(), report.verify.clone());
     if a.json {
-        let mut j = result_json(&a, result, loop_name, method);
-        if let Some(w) = &worst {
-            j["worst_case"] = serde_json::json!({
-                "parameters": w.parameters,
-                "ranges": w.ranges,
-                "vertices": w.vertices,
-                "refinement": w.refinement,
-                "worst": w.worst,
-                "evaluations": w.evaluations,
-            });
-        }
-        if a.verify {
-            j["verify"] = serde_json::json!(runs);
-        }
-        if let Some(pk) = &report.pk {
-            j["pk"] = result_json(&a, pk, loop_name, "pk");
-        }
+        let j = flexair_core::flutter::job::to_json(&report, &a.file.display().to_string());
         say!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
         return Ok(());
     }

@@ -66,19 +66,7 @@ pub fn write(path: &Path, text: &str) -> Result<(), Error> {
 /// (`3.5000000000000004` prints as `3.5`, `0.1 + 0.2` as `0.3`); exponent notation below 1e-4
 /// and from 1e10; a negative zero prints as `0`.
 pub fn num(x: f64) -> String {
-    if !x.is_finite() {
-        return x.to_string();
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let rounded: f64 = format!("{x:.9e}").parse().unwrap_or(x);
-    let a = rounded.abs();
-    if (1e-4..1e10).contains(&a) {
-        format!("{rounded}")
-    } else {
-        format!("{rounded:e}")
-    }
+    flexair_core::flutter::job::num(x)
 }
 
 /// `{:.prec$e}` with a clean zero (`0`, not `-0.0000e0`).

@@ -45,7 +45,7 @@ use crate::model::{Layout, Model, Signals, StateRole};
 use std::sync::Arc;
 
 /// A named linear model.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct LinearModel {
     /// State names and units (Euler angles in place of the quaternion).
     pub states: Signals,
@@ -373,7 +373,7 @@ fn linearize_steady(eval: &mut Evaluator, x0: &[f64], u0: &[f64]) -> Result<Line
 }
 
 /// One eigenvalue with its interpretation.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ModeInfo {
     /// Real part (1/s).
     pub re: f64,

@@ -46,7 +46,7 @@ use std::fmt;
 use std::sync::Arc;
 
 /// Airspeed target.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum SpeedTarget {
     /// True airspeed (m/s).
     True(f64),
@@ -57,7 +57,7 @@ pub enum SpeedTarget {
 }
 
 /// What else is held.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Maneuver {
     /// Straight flight, wings level.
     WingsLevel,
@@ -72,7 +72,7 @@ pub enum Maneuver {
 }
 
 /// A trim request.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrimRequest {
     /// Speed.
     pub speed: SpeedTarget,
@@ -251,7 +251,7 @@ enum Residual {
 }
 
 /// One Levenberg-Marquardt iteration, for the `--verbose` log.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IterationLog {
     /// Iteration number (0 = initial guess).
     pub iteration: usize,
@@ -270,7 +270,7 @@ pub struct IterationLog {
 }
 
 /// A converged trim.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OperatingPoint {
     /// The request.
     pub request: TrimRequest,

@@ -7,9 +7,13 @@
 //! Minimum-state: E is fitted together with D and differs per node, so `fit-aero` fits
 //! minimum-state models for a single Mach node only (several nodes with a shared R and E can be
 //! given directly in the file).
+//!
+//! [`fit_aircraft`] and [`spec_text`] are `fit-aero` as a whole (the CLI command and Python's
+//! `Aircraft.fit_aero` call them).
 
 use crate::error::Error;
-use crate::spec::{GafSpec, RfaKind, RfaModelSpec, TabulatedGafSpec};
+use crate::spec::load::Format;
+use crate::spec::{AircraftSpec, GafSpec, RfaKind, RfaModelSpec, TabulatedGafSpec};
 use faer::Mat;
 use flexair_aero::minstate::{MinStateFitOptions, fit_minimum_state};
 use flexair_aero::rfa::{LagRoots, RogerFitOptions, TabulatedGaf, auto_lag_roots, fit_roger};
@@ -264,4 +268,37 @@ pub fn fit(gaf: &GafSpec) -> Result<(Vec<RfaModelSpec>, Vec<NodeFitReport>), Err
         }
     }
     Ok((models, reports))
+}
+
+/// `spec` with `gaf.unsteady.models` fitted to `gaf.unsteady.tabulated` ([`fit`]) and the
+/// quasi-steady matrices dropped, and the error report per node: `lags` overrides
+/// `gaf.unsteady.fit.lags` (ignored when lag roots are given).
+pub fn fit_aircraft(
+    spec: &AircraftSpec,
+    lags: Option<usize>,
+) -> Result<(AircraftSpec, Vec<NodeFitReport>), Error> {
+    let mut spec = spec.clone();
+    let gaf = spec
+        .gaf
+        .as_mut()
+        .ok_or_else(|| Error::invalid("gaf", "the file has no [gaf] section"))?;
+    if let (Some(n), Some(u)) = (lags, gaf.unsteady.as_mut()) {
+        u.fit.lags = Some(n);
+    }
+    let (models, reports) = fit(gaf)?;
+    if let Some(u) = gaf.unsteady.as_mut() {
+        u.models = models;
+    }
+    gaf.quasi_steady = None;
+    Ok((spec, reports))
+}
+
+/// `spec` as the text of an aircraft file in `format`.
+pub fn spec_text(spec: &AircraftSpec, format: Format) -> Result<String, Error> {
+    match format {
+        Format::Yaml => {
+            serde_saphyr::to_string(spec).map_err(|e| Error::invalid("output", e.to_string()))
+        }
+        Format::Toml => toml::to_string(spec).map_err(|e| Error::invalid("output", e.to_string())),
+    }
 }

@@ -3,7 +3,7 @@
 
 use crate::convert::{array1, matrix, py_to_json, vector};
 use crate::errors::{IntoPyResult, guard, invalid, to_py_err};
-use crate::results::{PyLinearModel, PyOperatingPoint, PySimResult, Recorder};
+use crate::results::{PyLinearModel, PyOperatingPoint, PySimResult, Recorder, SignalNames};
 use crate::simulator::PySimulator;
 use flexair_core::dynamics::Evaluator;
 use flexair_core::integrate::SolverSettings;
@@ -19,6 +19,8 @@ use flexair_core::{Error, LoadedAircraft};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
+use flexair_core::spec::AircraftSpec;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -70,11 +72,96 @@ impl Failure {
 pub struct PyAircraft {
     loaded: LoadedAircraft,
     path: Option<PathBuf>,
+    /// Names and units of the signals, shared by the results.
+    names: Arc<SignalNames>,
+}
+
+/// The pickled state of an `Aircraft`: the validated spec (with the parameters set) and the
+/// source text, file name and path it was read from (kept for messages and logs; the file is
+/// never read again).
+#[derive(Debug, Serialize, Deserialize)]
+struct AircraftState {
+    spec: AircraftSpec,
+    parameters: Vec<(String, f64)>,
+    file: String,
+    source: String,
+    format: String,
+    path: Option<PathBuf>,
 }
 
 impl PyAircraft {
+    pub fn new(loaded: LoadedAircraft, path: Option<PathBuf>) -> Self {
+        let names = Arc::new(SignalNames::of(&loaded.model));
+        Self {
+            loaded,
+            path,
+            names,
+        }
+    }
+
     pub fn model(&self) -> &Arc<Model> {
         &self.loaded.model
+    }
+
+    /// The aircraft file as named in reports and logs.
+    fn file_name(&self) -> String {
+        match &self.path {
+            Some(path) => path.display().to_string(),
+            None => self.loaded.source.file.clone(),
+        }
+    }
+
+    /// The attachment name of the aircraft in logs.
+    fn attachment_name(&self) -> String {
+        match &self.path {
+            Some(path) => path
+                .file_name()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default(),
+            None => format!("aircraft.{}", self.format()),
+        }
+    }
+
+    fn state(&self) -> AircraftState {
+        let src = &self.loaded.source;
+        AircraftState {
+            spec: src.spec.clone(),
+            parameters: self.loaded.parameters.clone(),
+            file: src.file.clone(),
+            source: src.source.clone(),
+            format: self.format().into(),
+            path: self.path.clone(),
+        }
+    }
+
+    /// Rebuild a pickled aircraft from its spec: the model is built again (with the same checks
+    /// as a file); the source text is parsed only for the positions of later diagnostics.
+    pub fn from_pickle(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        let s: AircraftState = crate::pickle::loads(py, "Aircraft", data)?;
+        let format = Format::from_name(&s.format).unwrap_or(Format::Toml);
+        let loaded = py
+            .detach(|| -> Result<LoadedAircraft, Error> {
+                let locator = flexair_core::spec::load::parse_str::<AircraftSpec>(
+                    &s.file, &s.source, format,
+                )
+                .map(|l| l.locator)
+                .unwrap_or_default();
+                let source = flexair_core::spec::load::Located {
+                    spec: s.spec,
+                    locator,
+                    file: s.file,
+                    source: s.source,
+                    format,
+                };
+                let model = Arc::new(flexair_core::model::build(&source)?);
+                Ok(LoadedAircraft {
+                    model,
+                    source,
+                    parameters: s.parameters,
+                })
+            })
+            .py(py)?;
+        Ok(Self::new(loaded, s.path))
     }
 }
 
@@ -187,9 +274,8 @@ pub fn start_point(
 }
 
 /// An operating point of another aircraft is rejected unless it has the same signals.
-pub fn check_same_layout(py: Python<'_>, a: &Arc<Model>, b: &Arc<Model>) -> PyResult<()> {
-    if Arc::ptr_eq(a, b) || (a.states == b.states && a.inputs == b.inputs && a.outputs == b.outputs)
-    {
+pub fn check_same_layout(py: Python<'_>, a: &Model, b: &SignalNames) -> PyResult<()> {
+    if a.states == b.states && a.inputs == b.inputs && a.outputs == b.outputs {
         Ok(())
     } else {
         Err(invalid(
@@ -324,10 +410,7 @@ impl PyAircraft {
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         guard(py, || {
             let loaded = py.detach(|| flexair_core::load_aircraft(&path)).py(py)?;
-            Ok(Self {
-                loaded,
-                path: Some(path),
-            })
+            Ok(Self::new(loaded, Some(path)))
         })
     }
 
@@ -347,7 +430,7 @@ impl PyAircraft {
             let loaded = py
                 .detach(|| flexair_core::load_aircraft_str(name, text, fmt))
                 .py(py)?;
-            Ok(Self { loaded, path: None })
+            Ok(Self::new(loaded, None))
         })
     }
 
@@ -362,7 +445,7 @@ impl PyAircraft {
             let loaded = py
                 .detach(|| flexair_core::load_aircraft_value(name, &value))
                 .py(py)?;
-            Ok(Self { loaded, path: None })
+            Ok(Self::new(loaded, None))
         })
     }
 
@@ -384,10 +467,7 @@ impl PyAircraft {
             }
             let loaded = &self.loaded;
             let changed = py.detach(|| loaded.with_params(&list)).py(py)?;
-            Ok(Self {
-                loaded: changed,
-                path: self.path.clone(),
-            })
+            Ok(Self::new(changed, self.path.clone()))
         })
     }
 
@@ -553,7 +633,7 @@ impl PyAircraft {
                 .detach(|| trim(&mut eval, &req, &TrimSettings::default(), None))
                 .py(py)?;
             Ok(PyOperatingPoint {
-                model,
+                model: Arc::clone(&self.names),
                 op,
                 wind_n: wind,
                 environment: spec,
@@ -661,17 +741,8 @@ impl PyAircraft {
                 py_repr(environment),
                 if force { "True" } else { "False" },
             ),
-            aircraft_file: match &self.path {
-                Some(path) => path.display().to_string(),
-                None => self.loaded.source.file.clone(),
-            },
-            attachment_name: match &self.path {
-                Some(path) => path
-                    .file_name()
-                    .map(|s| s.to_string_lossy().to_string())
-                    .unwrap_or_default(),
-                None => format!("aircraft.{}", self.format()),
-            },
+            aircraft_file: self.file_name(),
+            attachment_name: self.attachment_name(),
         });
             let job = SimulationJob {
                 scenario: flexair_core::sim::scenario::ScenarioSpec {
@@ -928,6 +999,145 @@ impl PyAircraft {
                 .detach(|| turbulence_loads::trim_and_run(&model, &spec, &targets, &job))
                 .py(py)?;
             crate::convert::json_to_py(py, &turbulence_loads::to_json(&r))
+        })
+    }
+
+    /// Flutter and aeroservoelastic stability sweep (as `flexair flutter`, docs/flutter.md;
+    /// every flag is a keyword): `speeds` (true airspeeds, m/s) or `mach`, each a string
+    /// `"START:STOP:STEP"` as the flag, one number or a sequence; `altitude` (m); `clamped`;
+    /// `open_loop`; `method` "ss", "pk" or "both"; `gain_sweep` (values as `speeds`) of the
+    /// control law `law` at a single speed; `worst_case` (a list of
+    /// `"mode:NAME:frequency_hz=LO:HI"`-style ranges); `verify` (nonlinear runs at 0.97 and
+    /// 1.03 x the onset, logs `verify_prefix`-below/above.mcap, step `verify_dt`);
+    /// `tolerance`; `threads` (0: all cores); `eigensolver` "auto", "dense" or "decoupled";
+    /// `strict`; `plot` and `root_locus` (.svg files). `environment` (a dict as a scenario's
+    /// `[environment]`) and `wind_n` replace `--scenario`.
+    ///
+    /// Returns a `FlutterResult` whose `to_dict()` is the `flexair flutter --json` report.
+    #[pyo3(signature = (altitude, speeds=None, mach=None, clamped=false, open_loop=false, method="ss", gain_sweep=None, law=None, worst_case=None, verify=false, verify_prefix="flutter-verify", verify_dt=1e-3, tolerance=flexair_core::flutter::DEFAULT_TOLERANCE, threads=0, eigensolver="auto", strict=false, plot=None, root_locus=None, environment=None, wind_n=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn flutter(
+        &self,
+        py: Python<'_>,
+        altitude: f64,
+        speeds: Option<&Bound<'_, PyAny>>,
+        mach: Option<&Bound<'_, PyAny>>,
+        clamped: bool,
+        open_loop: bool,
+        method: &str,
+        gain_sweep: Option<&Bound<'_, PyAny>>,
+        law: Option<String>,
+        worst_case: Option<Vec<String>>,
+        verify: bool,
+        verify_prefix: &str,
+        verify_dt: f64,
+        tolerance: f64,
+        threads: usize,
+        eigensolver: &str,
+        strict: bool,
+        plot: Option<PathBuf>,
+        root_locus: Option<PathBuf>,
+        environment: Option<&Bound<'_, PyAny>>,
+        wind_n: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<crate::flutter::PyFlutterResult> {
+        use crate::flutter::range_arg;
+        guard(py, || {
+            let opt = |o: Option<&Bound<'_, PyAny>>, what: &str| -> PyResult<Option<Vec<f64>>> {
+                o.filter(|o| !o.is_none())
+                    .map(|o| range_arg(py, o, what))
+                    .transpose()
+            };
+            let args = crate::flutter::FlutterArgs {
+                altitude,
+                speeds: opt(speeds, "speeds")?,
+                mach: opt(mach, "mach")?,
+                clamped,
+                open_loop,
+                method: method.into(),
+                gain_sweep: opt(gain_sweep, "gain_sweep")?,
+                law,
+                worst_case: worst_case.unwrap_or_default(),
+                verify,
+                verify_prefix: verify_prefix.into(),
+                verify_dt,
+                tolerance,
+                threads,
+                eigensolver: eigensolver.into(),
+                strict,
+                plot,
+                root_locus,
+                environment: environment_spec(py, environment, wind_n, None)?,
+                file: self.file_name(),
+                path: self.path.clone(),
+                attachment_name: self.attachment_name(),
+                command_line: format!(
+                    "python: flexair.Aircraft.flutter(altitude={altitude}, speeds={}, mach={}, method={method:?}, ...)",
+                    py_repr(speeds),
+                    py_repr(mach)
+                ),
+            };
+            crate::flutter::flutter(py, &self.loaded, &args)
+        })
+    }
+
+    /// Fit rational function approximations to the tabulated GAFs (as `flexair fit-aero`):
+    /// `lags` overrides `gaf.unsteady.fit.lags`. `out`: also write the fitted aircraft file
+    /// there (.toml, .yaml or .yml; never the aircraft's own file); `format` "toml" or "yaml"
+    /// of the text (default: by `out`'s extension, else this aircraft's format).
+    ///
+    /// Returns a dict: `reports` (one per Mach node, as `flexair fit-aero --json`: mach,
+    /// entry_max_rel, max_rel, rms_rel), `models` (the fitted `gaf.unsteady.models`),
+    /// `aircraft` (the fitted `Aircraft`), `text` (the fitted file's text) and `out`.
+    #[pyo3(signature = (lags=None, out=None, format=None))]
+    fn fit_aero(
+        &self,
+        py: Python<'_>,
+        lags: Option<usize>,
+        out: Option<PathBuf>,
+        format: Option<&str>,
+    ) -> PyResult<Py<PyAny>> {
+        guard(py, || {
+            let (fitted, reports, text) = crate::flutter::fit_aero(
+                py,
+                &self.loaded,
+                lags,
+                out.as_deref(),
+                self.path.as_deref(),
+                format,
+            )?;
+            let models = fitted
+                .source
+                .spec
+                .gaf
+                .as_ref()
+                .and_then(|g| g.unsteady.as_ref())
+                .map(|u| serde_json::to_value(&u.models).unwrap_or_default())
+                .unwrap_or_default();
+            let d = PyDict::new(py);
+            d.set_item("reports", crate::convert::json_to_py(py, &reports)?)?;
+            d.set_item("models", crate::convert::json_to_py(py, &models)?)?;
+            d.set_item("aircraft", Self::new(fitted, out.clone()))?;
+            d.set_item("text", text)?;
+            d.set_item("out", out.map(|p| p.display().to_string()))?;
+            Ok(d.into_any().unbind())
+        })
+    }
+
+    /// Pickles as the validated spec with its parameters and source text (not a file path):
+    /// it unpickles where the file does not exist.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::pickle::reduce(py, "Aircraft", &self.state())
+    }
+
+    /// Equal aircraft have the same spec, parameters, source text and file name.
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyAircraft>().is_ok_and(|o| {
+            let (a, b) = (&o.get().loaded, &self.loaded);
+            a.source.spec == b.source.spec
+                && a.parameters == b.parameters
+                && a.source.source == b.source.source
+                && a.source.file == b.source.file
+                && a.source.format == b.source.format
         })
     }
 

@@ -8,8 +8,10 @@
 pub mod aircraft;
 pub mod convert;
 pub mod errors;
+pub mod flutter;
 pub mod log;
 pub mod matrices;
+pub mod pickle;
 pub mod results;
 pub mod simulator;
 
@@ -24,6 +26,8 @@ fn flexair_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<results::PyLinearModel>()?;
     m.add_class::<results::PySimResult>()?;
     m.add_class::<simulator::PySimulator>()?;
+    m.add_class::<flutter::PyFlutterResult>()?;
+    m.add_function(wrap_pyfunction!(pickle::_unpickle, m)?)?;
     m.add_function(wrap_pyfunction!(log::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(matrices::read_op4, m)?)?;
     m.add_function(wrap_pyfunction!(errors::_testing_panic, m)?)?;

@@ -21,6 +21,30 @@ struct Topic {
     name: String,
     keys: Vec<String>,
     columns: Vec<Vec<f64>>,
+    /// Unit of every key (from the channel's JSON schema: `"description": "unit: m/s"`).
+    units: Vec<String>,
+}
+
+/// The units of `keys` in a channel's JSON schema (`t` in s; empty when the schema says none).
+fn units_of(schema: Option<&mcap::Schema<'_>>, keys: &[String]) -> Vec<String> {
+    let props = schema
+        .and_then(|s| serde_json::from_slice::<serde_json::Value>(&s.data).ok())
+        .and_then(|v| v.get("properties").cloned());
+    keys.iter()
+        .map(|k| {
+            if k == "t" {
+                return "s".to_string();
+            }
+            props
+                .as_ref()
+                .and_then(|p| p.get(k))
+                .and_then(|p| p.get("description"))
+                .and_then(|d| d.as_str())
+                .and_then(|d| d.strip_prefix("unit: "))
+                .unwrap_or("")
+                .to_string()
+        })
+        .collect()
 }
 
 /// Parse a flat JSON object of numbers and nulls into (key, value) pairs.
@@ -151,9 +175,11 @@ fn read(path: &PathBuf, tolerant: bool) -> Result<Result<Log, String>, Error> {
         let ti = match topics.iter().position(|t| t.name == msg.channel.topic) {
             Some(i) => i,
             None => {
+                let keys: Vec<String> = row.iter().map(|(k, _)| k.clone()).collect();
                 topics.push(Topic {
                     name: msg.channel.topic.clone(),
-                    keys: row.iter().map(|(k, _)| k.clone()).collect(),
+                    units: units_of(msg.channel.schema.as_deref(), &keys),
+                    keys,
                     columns: vec![Vec::new(); row.len()],
                 });
                 topics.len() - 1
@@ -175,9 +201,15 @@ fn read(path: &PathBuf, tolerant: bool) -> Result<Result<Log, String>, Error> {
     Ok(Ok(log))
 }
 
+/// The key of the units in the native result (`flexair.read_log` moves them to `Log.units`):
+/// `{topic: {"t": "s", "<signal>": unit}}`.
+const UNITS_KEY: &str = "/units";
+
 /// Read an MCAP log written by flexair (`simulate(log=...)` or `flexair simulate --log`):
 /// `{topic: {"t": array, "<signal>": array, ...}}` for the topics `/state`, `/outputs`,
-/// `/inputs` and `/loads`; `null` values (non-finite at write time) become NaN. When the log
+/// `/inputs` and `/loads`; `null` values (non-finite at write time) become NaN. The
+/// returned `Log` (a dict) has `units`, the unit of every column, `{topic: {"t": "s",
+/// "<signal>": unit}}` (from the channels' JSON schemas). When the log
 /// has events (an error, an interruption), `"/events"` holds them as a list of dicts
 /// `{"t", "kind", "message", ...}`.
 ///
@@ -199,13 +231,18 @@ pub fn read_log<'py>(
             .py(py)?
             .map_err(|m| flexair_error(py, m))?;
         let out = PyDict::new(py);
+        let units = PyDict::new(py);
         for t in log.topics {
             let d = PyDict::new(py);
-            for (k, c) in t.keys.into_iter().zip(t.columns) {
+            let u = PyDict::new(py);
+            for ((k, c), unit) in t.keys.into_iter().zip(t.columns).zip(t.units) {
+                u.set_item(&k, unit)?;
                 d.set_item(k, PyArray1::from_vec(py, c))?;
             }
+            units.set_item(&t.name, u)?;
             out.set_item(t.name, d)?;
         }
+        out.set_item(UNITS_KEY, units)?;
         if !log.events.is_empty() {
             let events = PyList::empty(py);
             for e in &log.events {

@@ -1,5 +1,6 @@
 //! Result objects: `OperatingPoint`, `LinearModel`, `SimResult` (read-only views of core
-//! results).
+//! results). Each pickles as its own state ([`crate::pickle`]): the results keep the names and
+//! units of the aircraft's signals ([`SignalNames`]), not the aircraft.
 
 use crate::convert::{array1, array2, named, to_py};
 use crate::errors::guard;
@@ -11,21 +12,75 @@ use numpy::{Complex64, PyArray1, PyArray2};
 use pyo3::exceptions::PyImportError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
+
+/// The names and units of an aircraft's signals (what the results need of the model).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SignalNames {
+    /// The aircraft's name.
+    pub name: String,
+    pub states: Signals,
+    pub inputs: Signals,
+    pub outputs: Signals,
+    pub loads: Signals,
+}
+
+impl SignalNames {
+    pub fn of(m: &Model) -> Self {
+        Self {
+            name: m.name.clone(),
+            states: m.states.clone(),
+            inputs: m.inputs.clone(),
+            outputs: m.outputs.clone(),
+            loads: m.loads.clone(),
+        }
+    }
+}
 
 /// A converged trim: states, inputs and outputs at equilibrium.
 ///
 /// Returned by `Aircraft.trim`; pass it to `Aircraft.linearize`, `Aircraft.simulate(start=op)`
 /// or `Aircraft.simulator(start=op)`.
 #[pyclass(frozen, module = "flexair", name = "OperatingPoint")]
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct PyOperatingPoint {
-    pub model: Arc<Model>,
+    pub model: Arc<SignalNames>,
     pub op: OperatingPoint,
     /// Wind (NED, m/s) the point was trimmed in.
     pub wind_n: [f64; 3],
     /// The environment the point was trimmed in (its constant wind is `wind_n`).
     pub environment: EnvironmentSpec,
+}
+
+/// The pickled state of an `OperatingPoint`.
+#[derive(Debug, Serialize, Deserialize)]
+struct OpState {
+    names: SignalNames,
+    op: OperatingPoint,
+    wind_n: [f64; 3],
+    environment: EnvironmentSpec,
+}
+
+impl PartialEq for PyOperatingPoint {
+    fn eq(&self, o: &Self) -> bool {
+        *self.model == *o.model
+            && self.op == o.op
+            && self.wind_n == o.wind_n
+            && self.environment == o.environment
+    }
+}
+
+impl PyOperatingPoint {
+    pub fn from_pickle(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        let s: OpState = crate::pickle::loads(py, "OperatingPoint", data)?;
+        Ok(Self {
+            model: Arc::new(s.names),
+            op: s.op,
+            wind_n: s.wind_n,
+            environment: s.environment,
+        })
+    }
 }
 
 fn saturated<'py>(py: Python<'py>, op: &OperatingPoint) -> PyResult<Bound<'py, PyList>> {
@@ -130,6 +185,20 @@ impl PyOperatingPoint {
             Ok(d)
         })
     }
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let state = OpState {
+            names: (*self.model).clone(),
+            op: self.op.clone(),
+            wind_n: self.wind_n,
+            environment: self.environment.clone(),
+        };
+        crate::pickle::reduce(py, "OperatingPoint", &state)
+    }
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyOperatingPoint>()
+            .is_ok_and(|o| *o.get() == *self)
+    }
     fn __repr__(&self) -> String {
         use flexair_core::model::out;
         let y = &self.op.y;
@@ -153,6 +222,50 @@ impl PyOperatingPoint {
 pub struct PyLinearModel {
     pub lin: LinearModel,
     pub modes: Vec<ModeInfo>,
+}
+
+/// The pickled state of a `LinearModel`: every field (the core's serde form of a linear model
+/// leaves the disturbance part out).
+#[derive(Debug, Serialize, Deserialize)]
+struct LinearState {
+    lin: LinearModel,
+    disturbances: Signals,
+    disturbance_roles: Vec<flexair_core::model::DisturbanceRole>,
+    b_w: Vec<f64>,
+    d_w: Vec<f64>,
+    disturbance_x_m: Vec<f64>,
+    disturbance_delay_s: Vec<f64>,
+    modes: Vec<ModeInfo>,
+}
+
+impl PyLinearModel {
+    fn state_bytes(&self) -> Result<Vec<u8>, String> {
+        let l = &self.lin;
+        crate::pickle::dumps(&LinearState {
+            lin: l.clone(),
+            disturbances: l.disturbances.clone(),
+            disturbance_roles: l.layout.disturbances.clone(),
+            b_w: l.b_w.clone(),
+            d_w: l.d_w.clone(),
+            disturbance_x_m: l.disturbance_x_m.clone(),
+            disturbance_delay_s: l.disturbance_delay_s.clone(),
+            modes: self.modes.clone(),
+        })
+    }
+    pub fn from_pickle(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        let s: LinearState = crate::pickle::loads(py, "LinearModel", data)?;
+        let mut lin = s.lin;
+        lin.disturbances = s.disturbances;
+        lin.layout.disturbances = s.disturbance_roles;
+        lin.b_w = s.b_w;
+        lin.d_w = s.d_w;
+        lin.disturbance_x_m = s.disturbance_x_m;
+        lin.disturbance_delay_s = s.disturbance_delay_s;
+        Ok(Self {
+            lin,
+            modes: s.modes,
+        })
+    }
 }
 
 #[pymethods]
@@ -330,6 +443,18 @@ impl PyLinearModel {
             Ok(d)
         })
     }
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let data = self
+            .state_bytes()
+            .map_err(|e| crate::errors::flexair_error(py, format!("cannot pickle flexair.LinearModel: {e}")))?;
+        crate::pickle::reduce_bytes(py, "LinearModel", &data)
+    }
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyLinearModel>().is_ok_and(|o| {
+            let (a, b) = (o.get().state_bytes(), self.state_bytes());
+            a.is_ok() && a == b
+        })
+    }
     fn __repr__(&self) -> String {
         format!(
             "<flexair.LinearModel: {} states, {} inputs, {} outputs>",
@@ -416,10 +541,36 @@ pub struct PySimResult {
     /// MCAP log written, or None.
     #[pyo3(get)]
     log: Option<String>,
-    model: Arc<Model>,
+    model: Arc<SignalNames>,
     summary: serde_json::Value,
     final_x: Vec<f64>,
     final_y: Vec<f64>,
+}
+
+/// The pickled state of a `SimResult`.
+#[derive(Debug, Serialize, Deserialize)]
+struct SimState {
+    names: SignalNames,
+    t: Vec<f64>,
+    states: Vec<f64>,
+    outputs: Vec<f64>,
+    inputs: Vec<f64>,
+    loads: Vec<f64>,
+    solver: String,
+    dt: f64,
+    log: Option<String>,
+    summary: serde_json::Value,
+    final_x: Vec<f64>,
+    final_y: Vec<f64>,
+}
+
+/// The values of an array, in C order.
+fn values<D: numpy::ndarray::Dimension>(a: &Bound<'_, numpy::PyArray<f64, D>>) -> Vec<f64> {
+    use numpy::PyArrayMethods;
+    let ro = a.readonly();
+    ro.as_slice()
+        .map(|s| s.to_vec())
+        .unwrap_or_else(|_| ro.as_array().iter().copied().collect())
 }
 
 impl PySimResult {
@@ -439,6 +590,7 @@ impl PySimResult {
             model.n_outputs(),
             model.loads.len(),
         );
+        let model = Arc::new(SignalNames::of(&model));
         let final_x = rec.x[rec.x.len().saturating_sub(n)..].to_vec();
         let final_y = rec.y[rec.y.len().saturating_sub(p)..].to_vec();
         Ok(Self {
@@ -454,6 +606,55 @@ impl PySimResult {
             model,
             final_x,
             final_y,
+        })
+    }
+
+    fn state_bytes(&self, py: Python<'_>) -> Result<Vec<u8>, String> {
+        crate::pickle::dumps(&SimState {
+            names: (*self.model).clone(),
+            t: values(self.t.bind(py)),
+            states: values(self.states.bind(py)),
+            outputs: values(self.outputs.bind(py)),
+            inputs: values(self.inputs.bind(py)),
+            loads: values(self.loads.bind(py)),
+            solver: self.solver.clone(),
+            dt: self.dt,
+            log: self.log.clone(),
+            summary: self.summary.clone(),
+            final_x: self.final_x.clone(),
+            final_y: self.final_y.clone(),
+        })
+    }
+
+    pub fn from_pickle(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        let s: SimState = crate::pickle::loads(py, "SimResult", data)?;
+        let k = s.t.len();
+        let m = &s.names;
+        let shape = |v: &Vec<f64>, cols: usize| v.len() == k * cols;
+        if !(shape(&s.states, m.states.len())
+            && shape(&s.outputs, m.outputs.len())
+            && shape(&s.inputs, m.inputs.len())
+            && shape(&s.loads, m.loads.len()))
+        {
+            return Err(crate::errors::flexair_error(
+                py,
+                "cannot unpickle flexair.SimResult: damaged data (array sizes do not match the signals)".into(),
+            ));
+        }
+        let (n, mi, p, l) = (m.states.len(), m.inputs.len(), m.outputs.len(), m.loads.len());
+        Ok(Self {
+            t: PyArray1::from_vec(py, s.t).unbind(),
+            states: array2(py, s.states, k, n)?.unbind(),
+            outputs: array2(py, s.outputs, k, p)?.unbind(),
+            inputs: array2(py, s.inputs, k, mi)?.unbind(),
+            loads: array2(py, s.loads, k, l)?.unbind(),
+            solver: s.solver,
+            dt: s.dt,
+            log: s.log,
+            model: Arc::new(s.names),
+            summary: s.summary,
+            final_x: s.final_x,
+            final_y: s.final_y,
         })
     }
 }
@@ -532,7 +733,8 @@ impl PySimResult {
         guard(py, || named(py, &self.model.outputs, &self.final_y))
     }
     /// A `pandas.DataFrame` indexed by time `t` with two-level columns (group, name), groups
-    /// "states", "outputs", "inputs", "loads": `df["outputs", "alpha"]` (needs pandas).
+    /// "states", "outputs", "inputs", "loads": `df["outputs", "alpha"]` (needs pandas). Units:
+    /// `df.attrs["units"]["outputs"]["alpha"]` (and `["t"]` for the index).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         guard(py, || {
             let pd = py.import("pandas").map_err(|e| {
@@ -570,12 +772,41 @@ impl PySimResult {
             let index = pd.getattr("Index")?.call((self.t.bind(py),), Some(&kw))?;
             let kw = PyDict::new(py);
             kw.set_item("index", index)?;
-            pd.getattr("DataFrame")?.call((data,), Some(&kw))
+            let df = pd.getattr("DataFrame")?.call((data,), Some(&kw))?;
+            let units = PyDict::new(py);
+            units.set_item("t", "s")?;
+            for (group, s) in [
+                ("states", &self.model.states),
+                ("outputs", &self.model.outputs),
+                ("inputs", &self.model.inputs),
+                ("loads", &self.model.loads),
+            ] {
+                let g = PyDict::new(py);
+                for sig in &s.signals {
+                    g.set_item(&sig.name, &sig.unit)?;
+                }
+                units.set_item(group, g)?;
+            }
+            crate::flutter::with_units(&df, &units)?;
+            Ok(df)
         })
     }
     fn __len__(&self, py: Python<'_>) -> usize {
         use numpy::PyUntypedArrayMethods;
         self.t.bind(py).len()
+    }
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let data = self.state_bytes(py).map_err(|e| {
+            crate::errors::flexair_error(py, format!("cannot pickle flexair.SimResult: {e}"))
+        })?;
+        crate::pickle::reduce_bytes(py, "SimResult", &data)
+    }
+    /// Equal when every array, name and the summary are (bit for bit; NaN equals NaN).
+    fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PySimResult>().is_ok_and(|o| {
+            let (a, b) = (o.get().state_bytes(py), self.state_bytes(py));
+            a.is_ok() && a == b
+        })
     }
     fn __repr__(&self, py: Python<'_>) -> String {
         use numpy::PyUntypedArrayMethods;

@@ -6,6 +6,9 @@
 //! Mach numbers are converted to true airspeed with the speed of sound at the analysis
 //! altitude. The verification simulates at [`VERIFY_FACTORS`] times the onset (3 % below and
 //! above) and logs each run to `PREFIX-below.mcap` and `PREFIX-above.mcap`.
+//!
+//! [`to_json`] is the report as `flexair flutter --json` prints it and as Python's
+//! `Aircraft.flutter` returns it (one function, so the two faces give the same numbers).
 
 use super::worst::{
     ParameterRange, VerifyRun, VerifySettings, WorstCase, verify, with_parameters, worst_case,
@@ -399,4 +402,201 @@ fn log_info(a: &LoadedAircraft, t: &LogTarget, s: &VerifySettings, tag: &str) ->
     md.insert("aircraft_file".into(), t.aircraft_file.clone());
     crate::run::record_parameters(a, md);
     info
+}
+
+/// A number for people (the CLI's messages): at most 10 significant digits, so that rounding
+/// noise does not show (`3.5000000000000004` prints as `3.5`); exponent notation below 1e-4
+/// and from 1e10; a negative zero prints as `0`.
+pub fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let rounded: f64 = format!("{x:.9e}").parse().unwrap_or(x);
+    let a = rounded.abs();
+    if (1e-4..1e10).contains(&a) {
+        format!("{rounded}")
+    } else {
+        format!("{rounded:e}")
+    }
+}
+
+/// The sweep points with every tracked mode's frequency, damping ratio and eigenvalue.
+fn sweep_json(r: &FlutterResult) -> serde_json::Value {
+    let gain = matches!(r.parameter, SweepParameter::Gain { .. });
+    let pts: Vec<serde_json::Value> = r
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let modes: Vec<serde_json::Value> = r
+                .modes
+                .iter()
+                .map(|m| {
+                    serde_json::json!({
+                        "mode": m.name,
+                        "frequency_hz": m.frequency_hz(i),
+                        "damping_ratio": m.damping_ratio(i),
+                        "re": m.values[i].0,
+                        "im": m.values[i].1,
+                    })
+                })
+                .collect();
+            let mut o = serde_json::json!({
+                "airspeed_m_s": p.airspeed,
+                "mach": p.mach,
+                "qbar_pa": p.qbar,
+                "modes": modes,
+            });
+            if gain {
+                o["gain"] = serde_json::json!(p.parameter);
+            }
+            o
+        })
+        .collect();
+    serde_json::json!(pts)
+}
+
+/// One sentence: the flutter and divergence onsets (or none in the range), the configuration
+/// and the modes unstable from the first point.
+pub fn describe(r: &FlutterResult, loop_name: &str) -> String {
+    let (lo, hi) = r.range();
+    let (lo, hi) = (num(lo), num(hi));
+    let what = match &r.parameter {
+        SweepParameter::Airspeed => format!("between {lo} and {hi} m/s"),
+        SweepParameter::Gain { law, airspeed } => {
+            format!(
+                "for gains of `{law}` between {lo} and {hi} at {} m/s",
+                num(*airspeed)
+            )
+        }
+    };
+    let cfg = format!(
+        "{}, {loop_name} loop, altitude {} m",
+        if r.clamped { "clamped" } else { "free-free" },
+        num(r.altitude)
+    );
+    let unit = if matches!(r.parameter, SweepParameter::Gain { .. }) {
+        ""
+    } else {
+        " m/s"
+    };
+    let mut parts = Vec::new();
+    match r.flutter() {
+        Some(f) => parts.push(format!(
+            "flutter at {:.4}{unit} ({:.4} Hz, `{}`)",
+            f.parameter, f.frequency_hz, f.mode
+        )),
+        None => parts.push(format!("no flutter {what}")),
+    }
+    match r.divergence() {
+        Some(d) => parts.push(format!(
+            "divergence at {:.4}{unit} (`{}`)",
+            d.parameter, d.mode
+        )),
+        None => parts.push(format!("no divergence {what}")),
+    }
+    let mut m = format!("{} ({cfg})", parts.join("; "));
+    if !r.unstable_at_start.is_empty() {
+        m.push_str(&format!(
+            "; unstable from the first point (not searched): {}",
+            r.unstable_at_start.join(", ")
+        ));
+    }
+    m
+}
+
+/// One sweep's result (`file` is the aircraft file named in it).
+fn result_json(file: &str, r: &FlutterResult, loop_name: &str, method: &str) -> serde_json::Value {
+    let f = r.flutter();
+    let d = r.divergence();
+    let gain = matches!(r.parameter, SweepParameter::Gain { .. });
+    let mut j = serde_json::json!({
+        "file": file,
+        "method": method,
+        "clamped": r.clamped,
+        "loop": loop_name,
+        "altitude_m": r.altitude,
+        "parameter": r.parameter,
+        "tolerance": r.tolerance,
+        "flutter_speed": f.map(|i| i.airspeed),
+        "flutter_mach": f.map(|i| i.mach),
+        "flutter_frequency_hz": f.map(|i| i.frequency_hz),
+        "mode": f.map(|i| i.mode.clone()),
+        "dominant_mode": f.and_then(|i| i.dominant_mode.clone()),
+        "divergence_speed": d.map(|i| i.airspeed),
+        "divergence_mode": d.map(|i| i.mode.clone()),
+        "message": describe(r, loop_name),
+        "instabilities": r.instabilities,
+        "unstable_at_start": r.unstable_at_start,
+        "warnings": r.warnings,
+        "skipped": r.skipped,
+        "eigensolver": r.eigensolver,
+        "sweep": sweep_json(r),
+    });
+    if gain {
+        j["flutter_gain"] = serde_json::json!(f.map(|i| i.parameter));
+        j["divergence_gain"] = serde_json::json!(d.map(|i| i.parameter));
+    }
+    j
+}
+
+/// The report as `flexair flutter --json` prints it (docs/flutter.md): the sweep's result,
+/// with `worst_case` when searched, `verify` when verified and `pk` for `--method both`.
+/// `file` is the aircraft file named in it.
+pub fn to_json(report: &FlutterReport, file: &str) -> serde_json::Value {
+    let loop_name = report.loop_kind;
+    let mut j = result_json(file, &report.result, loop_name, report.method);
+    if let Some(w) = &report.worst {
+        j["worst_case"] = serde_json::json!({
+            "parameters": w.parameters,
+            "ranges": w.ranges,
+            "vertices": w.vertices,
+            "refinement": w.refinement,
+            "worst": w.worst,
+            "evaluations": w.evaluations,
+        });
+    }
+    if !report.verify.is_empty() {
+        j["verify"] = serde_json::json!(report.verify);
+    }
+    if let Some(pk) = &report.pk {
+        j["pk"] = result_json(file, pk, loop_name, "pk");
+    }
+    j
+}
+
+/// Parse `START:STOP:STEP` (inclusive of STOP within 1e-9 of a step, at most 100000 points)
+/// or a single number; errors name `what` (a flag or argument) and the text.
+pub fn parse_range(what: &str, s: &str) -> Result<Vec<f64>, Error> {
+    let bad = |m: String| Error::invalid(format!("{what} `{s}`"), m);
+    let nums: Vec<f64> = s
+        .split(':')
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(format!("`{t}` is not a finite number")))
+        })
+        .collect::<Result<_, _>>()?;
+    match nums.as_slice() {
+        [v] => Ok(vec![*v]),
+        [a, b, st] => {
+            if !(*st > 0.0) {
+                return Err(bad(format!("STEP must be positive, found {st}")));
+            }
+            if !(b >= a) {
+                return Err(bad(format!("STOP must be >= START, found {b} < {a}")));
+            }
+            let n = ((b - a) / st + 1e-9).floor() as usize + 1;
+            if n > 100_000 {
+                return Err(bad(format!("{n} points; at most 100000")));
+            }
+            Ok((0..n).map(|i| a + i as f64 * st).collect())
+        }
+        _ => Err(bad("expected START:STOP:STEP or a single value".into())),
+    }
 }

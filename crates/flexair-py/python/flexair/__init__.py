@@ -54,14 +54,40 @@ from ._errors import (
 )
 from ._flexair import (
     Aircraft,
+    FlutterResult,
     LinearModel,
     OperatingPoint,
     SimResult,
     Simulator,
     __version__,
-    read_log,
     read_op4,
 )
+
+from . import _flexair
+
+
+class Log(dict):
+    """What ``read_log`` returns: ``{topic: {"t": array, "<signal>": array}}`` (and
+    ``"/events"``), with ``units``: ``{topic: {"t": "s", "<signal>": unit}}``, read from the
+    channels' JSON schemas (``log.units["/outputs"]["alpha"] == "rad"``)."""
+
+    def __init__(self, topics=(), units=None):
+        super().__init__(topics)
+        self.units = dict(units or {})
+
+
+def read_log(path, tolerant=False):
+    d = _flexair.read_log(path, tolerant)
+    units = d.pop("/units", {})
+    return Log(d, units)
+
+
+read_log.__doc__ = _flexair.read_log.__doc__
+
+
+def _unpickle(cls, data):
+    """The target of every flexair object's pickle (``__reduce__``); not part of the API."""
+    return _flexair._unpickle(cls, data)
 
 # Test-only (tests/python/test_py_errors.py): `_testing_panic(message, detached=False)` panics
 # in Rust so that the tests can check that a panic arrives as FlexairError. Not part of the API.
@@ -73,7 +99,9 @@ __all__ = [
     "LinearModel",
     "SimResult",
     "Simulator",
+    "FlutterResult",
     "read_log",
+    "Log",
     "read_op4",
     "FlexairError",
     "ConfigError",

@@ -85,7 +85,10 @@ class FileError(FlexairError, OSError):
     """A file could not be read or written (also an OSError; `filename` is the path)."""
 
 class OperatingPoint:
-    """A converged trim (from `Aircraft.trim`)."""
+    """A converged trim (from `Aircraft.trim`; pickles, compares with ==)."""
+
+    def __eq__(self, other: object) -> bool: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
 
     @property
     def states(self) -> dict[str, float]:
@@ -134,7 +137,11 @@ class OperatingPoint:
 
 class LinearModel:
     """dx = A x + B u + B_w w, y = C x + D u + D_w w about an operating point, with names,
-    units and modes (w: the disturbance inputs, held at zero by trim)."""
+    units and modes (w: the disturbance inputs, held at zero by trim). Pickles, compares
+    with == (every array and name, bit for bit)."""
+
+    def __eq__(self, other: object) -> bool: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
 
     @property
     def A(self) -> FloatArray: ...
@@ -241,8 +248,11 @@ class SimResult:
     @property
     def final_outputs(self) -> dict[str, float]: ...
     def to_pandas(self) -> Any:
-        """A pandas.DataFrame indexed by t, columns (group, name) (needs pandas)."""
+        """A pandas.DataFrame indexed by t, columns (group, name) (needs pandas); units in
+        `df.attrs["units"][group][name]` (and `["t"]`)."""
     def __len__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
 
 class Simulator:
     """Step-by-step simulation (from `Aircraft.simulator`)."""
@@ -281,8 +291,114 @@ class Simulator:
     @property
     def load_names(self) -> list[str]: ...
 
+class FlutterResult:
+    """The result of `Aircraft.flutter`: the `flexair flutter --json` report with the sweep as
+    arrays (k points x n tracked modes)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The dict `flexair flutter --json` prints."""
+    def to_json(self, indent: int | None = 2) -> str:
+        """The text `flexair flutter --json` prints (indent=None: one line)."""
+    def to_pandas(self) -> Any:
+        """One row per (point, mode): point, airspeed_m_s, mach, qbar_pa, [gain], mode,
+        frequency_hz, damping_ratio, re, im; units in `df.attrs["units"]` (needs pandas)."""
+    @property
+    def method(self) -> str: ...
+    @property
+    def clamped(self) -> bool: ...
+    @property
+    def loop(self) -> str: ...
+    @property
+    def altitude_m(self) -> float: ...
+    @property
+    def flutter_speed(self) -> float | None: ...
+    @property
+    def flutter_mach(self) -> float | None: ...
+    @property
+    def flutter_frequency_hz(self) -> float | None: ...
+    @property
+    def flutter_gain(self) -> float | None: ...
+    @property
+    def mode(self) -> str | None: ...
+    @property
+    def divergence_speed(self) -> float | None: ...
+    @property
+    def message(self) -> str: ...
+    @property
+    def onsets(self) -> list[dict[str, Any]]:
+        """Every flutter and divergence onset (the report's "instabilities")."""
+    @property
+    def warnings(self) -> list[str]: ...
+    @property
+    def skipped(self) -> list[dict[str, Any]]: ...
+    @property
+    def worst_case(self) -> dict[str, Any] | None: ...
+    @property
+    def verify(self) -> list[dict[str, Any]] | None: ...
+    @property
+    def logs(self) -> list[str]: ...
+    @property
+    def pk(self) -> FlutterResult | None:
+        """The p-k result of method="both"."""
+    @property
+    def mode_names(self) -> list[str]: ...
+    @property
+    def airspeed_m_s(self) -> FloatArray: ...
+    @property
+    def mach(self) -> FloatArray: ...
+    @property
+    def qbar_pa(self) -> FloatArray: ...
+    @property
+    def gain(self) -> FloatArray | None: ...
+    @property
+    def frequency_hz(self) -> FloatArray:
+        """Shape (k, n_modes)."""
+    @property
+    def damping_ratio(self) -> FloatArray:
+        """Shape (k, n_modes)."""
+    @property
+    def eigenvalues(self) -> Any:
+        """complex128, shape (k, n_modes)."""
+    def __len__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
 class Aircraft:
-    """An aircraft loaded and validated (immutable, thread-safe)."""
+    """An aircraft loaded and validated (immutable, thread-safe; pickles as its spec)."""
+
+    def __eq__(self, other: object) -> bool: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+    def flutter(
+        self,
+        altitude: float,
+        speeds: str | float | Sequence[float] | None = None,
+        mach: str | float | Sequence[float] | None = None,
+        clamped: bool = False,
+        open_loop: bool = False,
+        method: Literal["ss", "pk", "both"] = "ss",
+        gain_sweep: str | float | Sequence[float] | None = None,
+        law: str | None = None,
+        worst_case: Sequence[str] | None = None,
+        verify: bool = False,
+        verify_prefix: str = "flutter-verify",
+        verify_dt: float = 1e-3,
+        tolerance: float = 1e-4,
+        threads: int = 0,
+        eigensolver: Literal["auto", "dense", "decoupled"] = "auto",
+        strict: bool = False,
+        plot: PathLike | None = None,
+        root_locus: PathLike | None = None,
+        environment: Mapping[str, Any] | None = None,
+        wind_n: ArrayLike | None = None,
+    ) -> FlutterResult:
+        """Flutter sweep as `flexair flutter` (every flag a keyword)."""
+    def fit_aero(
+        self,
+        lags: int | None = None,
+        out: PathLike | None = None,
+        format: Literal["toml", "yaml"] | None = None,
+    ) -> dict[str, Any]:
+        """GAF fit as `flexair fit-aero`: {"reports", "models", "aircraft", "text", "out"}."""
 
     @staticmethod
     def from_file(path: PathLike) -> Aircraft:
@@ -416,10 +532,17 @@ class Aircraft:
     ) -> Simulator:
         """A step-by-step simulator."""
 
-def read_log(path: PathLike, tolerant: bool = False) -> dict[str, Any]:
+class Log(dict[str, Any]):
+    """What `read_log` returns (a dict) with the units of every column."""
+
+    units: dict[str, dict[str, str]]
+    """{topic: {"t": "s", "<signal>": unit}}."""
+
+def read_log(path: PathLike, tolerant: bool = False) -> Log:
     """{topic: {"t": array, "<signal>": array}} of a flexair MCAP log, plus "/events" (a list of
-    dicts {"t", "kind", "message", ...}) when the log has events. `tolerant=True` reads the
-    complete chunks of a truncated log instead of raising FileError."""
+    dicts {"t", "kind", "message", ...}) when the log has events; `.units` gives every column's
+    unit. `tolerant=True` reads the complete chunks of a truncated log instead of raising
+    FileError."""
 
 def read_op4(path: PathLike) -> dict[str, Any]:
     """{name: array} of every matrix of a Nastran OUTPUT4 (OP4) file, ASCII or binary, dense or

@@ -1,0 +1,62 @@
+"""Units travel with the data: `SimResult.to_pandas()` carries them in `DataFrame.attrs`, and
+`read_log` returns the units of every column (from the log's channel schemas)."""
+import pickle
+
+import numpy as np
+import pytest
+
+import flexair
+
+
+@pytest.fixture(scope="module")
+def small(root):
+    return flexair.Aircraft.from_file(str(root / "tests" / "fixtures" / "small.toml"))
+
+
+@pytest.fixture(scope="module")
+def run(small, tmp_path_factory):
+    log = tmp_path_factory.mktemp("units") / "run.mcap"
+    return small.simulate(duration=0.1, dt=0.01, log=log)
+
+
+def test_sim_result_to_pandas_units(small, run):
+    pytest.importorskip("pandas")
+    df = run.to_pandas()
+    units = df.attrs["units"]
+    assert units["t"] == "s"
+    for group, names, unit_list in (("states", run.state_names, run.state_units),
+                                    ("outputs", run.output_names, run.output_units),
+                                    ("inputs", run.input_names, run.input_units),
+                                    ("loads", run.load_names, run.load_units)):
+        assert units[group] == dict(zip(names, unit_list)), group
+        assert all(units[group][n] == u for n, u in zip(names, unit_list))
+    # Known units, independent of the code under test.
+    assert units["outputs"]["airspeed"] == "m/s" and units["outputs"]["alpha"] == "rad"
+    # Every column of the frame has a unit, looked up by its (group, name) label.
+    assert all(isinstance(units[g][n], str) for g, n in df.columns)
+    # A column or sub-frame taken out keeps them (pandas copies attrs).
+    assert df["outputs", "alpha"].attrs["units"]["outputs"]["alpha"] == "rad"
+    assert df["outputs"].attrs["units"] == units
+    # attrs stay JSON (pandas writes them into Parquet metadata).
+    import json
+    json.dumps(df.attrs)
+    assert pickle.loads(pickle.dumps(df)).attrs == df.attrs
+
+
+def test_read_log_returns_units(small, run):
+    d = flexair.read_log(run.log)
+    assert isinstance(d, dict) and isinstance(d, flexair.Log)
+    assert set(d) == {"/state", "/outputs", "/inputs", "/loads"}
+    u = d.units
+    assert set(u) == set(d)
+    for topic in d:
+        assert list(u[topic]) == list(d[topic]), topic
+        assert u[topic]["t"] == "s"
+    assert u["/state"] == {"t": "s", **dict(zip(small.state_names, small.state_units))}
+    assert u["/outputs"] == {"t": "s", **dict(zip(small.output_names, small.output_units))}
+    assert u["/inputs"] == {"t": "s", **dict(zip(small.input_names, small.input_units))}
+    assert u["/loads"] == {"t": "s", **dict(zip(small.load_names, small.load_units))}
+    assert u["/outputs"]["airspeed"] == "m/s"
+    assert np.array_equal(d["/state"]["t"], run.t)
+    back = pickle.loads(pickle.dumps(d))
+    assert back.units == d.units and set(back) == set(d)

@@ -158,3 +158,53 @@ def test_fit_aero_equals_the_cli(flexair_bin, typical, tmp_path):
         ac.fit_aero(out=typical)
     with pytest.raises(flexair.InputError, match="gaf"):
         flexair.Aircraft.from_file(str(typical).replace("typical_section", "small")).fit_aero()
+
+
+def test_worst_case_equals_the_cli(flexair_bin, typical):
+    ranges = ["mode:pitch:frequency_hz=9.5:10.5", "mode:plunge:damping_ratio=0:0.02"]
+    j, _ = cli_json(flexair_bin, "flutter", typical, "--altitude", 0, "--speeds", "100:200:20", "--clamped",
+                    "--worst-case", *ranges, "--json")
+    r = flexair.Aircraft.from_file(str(typical)).flutter(altitude=0.0, speeds="100:200:20", clamped=True,
+                                                         worst_case=ranges)
+    assert r.to_dict() == j
+    assert r.worst_case == j["worst_case"] and r.worst_case["parameters"]
+
+
+def test_gain_sweep_equals_the_cli(flexair_bin, transport, tmp_path):
+    """The closed-loop transport of docs/flutter.md (a cockpit pitch-rate law)."""
+    q = tmp_path / "transport_q.toml"
+    q.write_text(transport.read_text() + '\n[[control_laws]]\nname = "q_damper"\noutput = "cockpit_gyro.q"\n'
+                 'command = "elevator"\ngain = 0.9\n')
+    j, _ = cli_json(flexair_bin, "flutter", q, "--altitude", 10000, "--speeds", 240, "--gain-sweep", "0:1:0.5",
+                    "--law", "q_damper", "--json")
+    r = flexair.Aircraft.from_file(str(q)).flutter(altitude=10000.0, speeds=240.0, gain_sweep="0:1:0.5",
+                                                   law="q_damper")
+    assert r.to_dict() == j
+    assert r.loop == "closed" and np.array_equal(r.gain, [0.0, 0.5, 1.0])
+    assert np.array_equal(r.airspeed_m_s, [240.0, 240.0, 240.0])
+    assert "gain" in r.to_pandas().columns if _has_pandas() else True
+
+
+def _has_pandas():
+    try:
+        import pandas  # noqa: F401
+        return True
+    except ImportError:
+        return False
+
+
+def test_verify_equals_the_cli_and_writes_readable_logs(flexair_bin, typical, tmp_path):
+    j, _ = cli_json(flexair_bin, "flutter", typical, "--altitude", 0, "--speeds", "100:200:10", "--clamped",
+                    "--verify", "--verify-prefix", tmp_path / "cli", "--verify-dt", 0.002, "--json")
+    r = flexair.Aircraft.from_file(str(typical)).flutter(
+        altitude=0.0, speeds="100:200:10", clamped=True, verify=True, verify_prefix=str(tmp_path / "py"),
+        verify_dt=0.002)
+    assert r.to_dict() == j and len(r.verify) == 2
+    assert r.logs == [str(tmp_path / "py-below.mcap"), str(tmp_path / "py-above.mcap")]
+    a, b = flexair.read_log(tmp_path / "cli-below.mcap"), flexair.read_log(r.logs[0])
+    assert a.keys() == b.keys()
+    for topic in a:
+        for k in a[topic]:
+            assert np.array_equal(a[topic][k], b[topic][k], equal_nan=True), (topic, k)
+    with pytest.raises(flexair.InputError, match="verify_dt"):
+        flexair.Aircraft.from_file(str(typical)).flutter(altitude=0.0, speeds=150.0, verify=True, verify_dt=1e-9)

@@ -28,7 +28,9 @@ def roundtrip(obj):
     for protocol in (2, pickle.DEFAULT_PROTOCOL, pickle.HIGHEST_PROTOCOL):
         back = pickle.loads(pickle.dumps(obj, protocol=protocol))
         assert type(back) is type(obj)
-        assert back == obj
+        assert back == obj and not (back != obj)
+        if not isinstance(obj, flexair.SimResult):  # arrays inside: unhashable, as numpy's
+            assert hash(back) == hash(obj)
     return back
 
 

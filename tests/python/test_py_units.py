@@ -1,5 +1,6 @@
 """Units travel with the data: `SimResult.to_pandas()` carries them in `DataFrame.attrs`, and
-`read_log` returns the units of every column (from the log's channel schemas)."""
+`read_log` returns the units of every column (from the log's channel schemas) and refuses MCAP
+files that flexair did not write."""
 import pickle
 
 import numpy as np
@@ -60,3 +61,34 @@ def test_read_log_returns_units(small, run):
     assert np.array_equal(d["/state"]["t"], run.t)
     back = pickle.loads(pickle.dumps(d))
     assert back.units == d.units and set(back) == set(d)
+
+
+def test_read_log_refuses_other_mcap_files(tmp_path):
+    """A file of another writer (nested JSON fields, as other tools log) is refused by name,
+    not with a parse error on its first nested field."""
+    import json
+    from mcap.writer import Writer
+
+    path = tmp_path / "other.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="some-robot-logger 1.0")
+        sid = w.register_schema(name="pose", encoding="jsonschema", data=b'{"type": "object"}')
+        cid = w.register_channel(topic="/pose", message_encoding="json", schema_id=sid)
+        w.add_message(channel_id=cid, log_time=0, publish_time=0,
+                      data=json.dumps({"position": {"x": 1.0, "y": 2.0}}).encode())
+        w.finish()
+    for tolerant in (False, True):
+        with pytest.raises(flexair.FileError, match=r"not a flexair log \(written by \"some-robot-logger 1.0\"\)"):
+            flexair.read_log(path, tolerant=tolerant)
+    # A flexair-labelled file with a foreign channel is refused too, naming the channel.
+    path2 = tmp_path / "mixed.mcap"
+    with open(path2, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="flexair 0.1.0")
+        sid = w.register_schema(name="pose", encoding="jsonschema", data=b'{"type": "object"}')
+        cid = w.register_channel(topic="/pose", message_encoding="json", schema_id=sid)
+        w.add_message(channel_id=cid, log_time=0, publish_time=0, data=b'{"t": 0, "x": {"y": 1}}')
+        w.finish()
+    with pytest.raises(flexair.FileError, match=r"channel `/pose` has schema \"pose\""):
+        flexair.read_log(path2)

@@ -13,13 +13,13 @@ use flexair_core::run::{LogTarget, SimulationJob, Start, TrimTargets};
 use flexair_core::sim::scenario::EnvironmentSpec;
 use flexair_core::sim::schedule::{parse_cli_signal, spec_from_value};
 use flexair_core::sim::{InputSignalSpec, Sample, Simulator};
+use flexair_core::spec::AircraftSpec;
 use flexair_core::spec::load::Format;
 use flexair_core::trim::{OperatingPoint, TrimRequest, TrimSettings, trim};
 use flexair_core::{Error, LoadedAircraft};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
-use flexair_core::spec::AircraftSpec;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -141,11 +141,10 @@ impl PyAircraft {
         let format = Format::from_name(&s.format).unwrap_or(Format::Toml);
         let loaded = py
             .detach(|| -> Result<LoadedAircraft, Error> {
-                let locator = flexair_core::spec::load::parse_str::<AircraftSpec>(
-                    &s.file, &s.source, format,
-                )
-                .map(|l| l.locator)
-                .unwrap_or_default();
+                let locator =
+                    flexair_core::spec::load::parse_str::<AircraftSpec>(&s.file, &s.source, format)
+                        .map(|l| l.locator)
+                        .unwrap_or_default();
                 let source = flexair_core::spec::load::Located {
                     spec: s.spec,
                     locator,
@@ -1127,6 +1126,18 @@ impl PyAircraft {
     /// it unpickles where the file does not exist.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         crate::pickle::reduce(py, "Aircraft", &self.state())
+    }
+
+    /// Hash of the source text, file name and parameters (consistent with `==`).
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        let src = &self.loaded.source;
+        (&src.source, &src.file).hash(&mut h);
+        for (p, v) in &self.loaded.parameters {
+            (p, v.to_bits()).hash(&mut h);
+        }
+        h.finish()
     }
 
     /// Equal aircraft have the same spec, parameters, source text and file name.

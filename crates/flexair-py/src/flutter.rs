@@ -113,10 +113,7 @@ fn job_of(a: &FlutterArgs) -> Result<FlutterJob, Error> {
         .collect();
     for (what, p) in [("plot", &a.plot), ("root_locus", &a.root_locus)] {
         if let Some(p) = p {
-            if !p
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
-            {
+            if !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg")) {
                 return Err(Error::invalid(
                     what,
                     format!("`{}`: expected a file name ending in .svg", p.display()),
@@ -283,7 +280,9 @@ impl PyFlutterResult {
     }
 
     fn is_gain(&self) -> bool {
-        self.points().first().is_some_and(|p| p.get("gain").is_some())
+        self.points()
+            .first()
+            .is_some_and(|p| p.get("gain").is_some())
     }
 }
 
@@ -458,8 +457,9 @@ impl PyFlutterResult {
             .zip(self.per_mode("im"))
             .map(|(re, im)| Complex64::new(re, im))
             .collect();
-        let a = numpy::ndarray::Array2::from_shape_vec((k, n), v)
-            .map_err(|e| pyo3::exceptions::PyTypeError::new_err(format!("internal shape error: {e}")))?;
+        let a = numpy::ndarray::Array2::from_shape_vec((k, n), v).map_err(|e| {
+            pyo3::exceptions::PyTypeError::new_err(format!("internal shape error: {e}"))
+        })?;
         Ok(numpy::IntoPyArray::into_pyarray(a, py))
     }
     /// The sweep as a long `pandas.DataFrame`, one row per point and tracked mode: `point`,
@@ -471,7 +471,8 @@ impl PyFlutterResult {
             let pd = import_pandas(py, "FlutterResult.to_pandas()")?;
             let names = self.mode_names();
             let gain = self.is_gain();
-            let mut cols: Vec<(&str, &str, Bound<'py, PyList>)> = vec![("point", "-", PyList::empty(py))];
+            let mut cols: Vec<(&str, &str, Bound<'py, PyList>)> =
+                vec![("point", "-", PyList::empty(py))];
             for (c, u) in [("airspeed_m_s", "m/s"), ("mach", "-"), ("qbar_pa", "Pa")] {
                 cols.push((c, u, PyList::empty(py)));
             }
@@ -516,6 +517,13 @@ impl PyFlutterResult {
     }
     fn __len__(&self) -> usize {
         self.points().len()
+    }
+    /// Hash of the report's text (consistent with `==`).
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        self.json.to_string().hash(&mut h);
+        h.finish()
     }
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other
@@ -566,19 +574,29 @@ pub fn fit_aero(
 ) -> PyResult<(LoadedAircraft, Value, String)> {
     let format = match (out, format) {
         (_, Some(f)) => Format::from_name(f).ok_or_else(|| {
-            invalid(py, "format", format!("expected \"toml\" or \"yaml\", found {f:?}"))
+            invalid(
+                py,
+                "format",
+                format!("expected \"toml\" or \"yaml\", found {f:?}"),
+            )
         })?,
         (Some(p), None) => Format::from_path(p).ok_or_else(|| {
             invalid(
                 py,
                 "out",
-                format!("`{}`: expected a file name ending in .toml, .yaml or .yml", p.display()),
+                format!(
+                    "`{}`: expected a file name ending in .toml, .yaml or .yml",
+                    p.display()
+                ),
             )
         })?,
         (None, None) => aircraft.source.format,
     };
     if let Some(p) = out {
-        let prot: Vec<(&Path, &str)> = protected.iter().map(|p| (*p, "the aircraft file")).collect();
+        let prot: Vec<(&Path, &str)> = protected
+            .iter()
+            .map(|p| (*p, "the aircraft file"))
+            .collect();
         flexair_core::run::check_output("out", p, &prot).py(py)?;
     }
     let file = aircraft.source.file.clone();

@@ -156,11 +156,41 @@ fn read(path: &PathBuf, tolerant: bool) -> Result<Result<Log, String>, Error> {
              complete part and `flexair log recover` repairs it"
         ))
     };
+    // Only flexair's own logs: another writer's file is refused before its messages are read.
+    let not_flexair = |why: String| {
+        log_err(format!(
+            "not a flexair log ({why}): read_log reads the logs flexair writes \
+             (`flexair simulate --log`, `Aircraft.simulate(log=...)`); read other MCAP files \
+             with the `mcap` package"
+        ))
+    };
+    let header = mcap::read::LinearReader::new(data)
+        .ok()
+        .and_then(|mut r| match r.next() {
+            Some(Ok(mcap::records::Record::Header(h))) => Some(h),
+            _ => None,
+        });
+    if let Some(h) = header
+        && !h.library.starts_with("flexair")
+    {
+        return Err(not_flexair(format!("written by {:?}", h.library)));
+    }
     let stream = mcap::MessageStream::new(data).map_err(damaged)?;
     let mut log = Log::default();
     let mut row = Vec::new();
     for msg in stream {
         let msg = msg.map_err(damaged)?;
+        let schema = msg.channel.schema.as_ref().map(|s| s.name.as_str());
+        if !schema.is_some_and(|n| n.starts_with("flexair."))
+            || msg.channel.message_encoding != "json"
+        {
+            return Err(not_flexair(format!(
+                "channel `{}` has schema {:?} and encoding {:?}",
+                msg.channel.topic,
+                schema.unwrap_or(""),
+                msg.channel.message_encoding
+            )));
+        }
         if msg.channel.topic == EVENTS_TOPIC {
             match serde_json::from_slice(&msg.data) {
                 Ok(v) => log.events.push(v),
@@ -216,7 +246,8 @@ const UNITS_KEY: &str = "/units";
 /// `tolerant=True` reads the complete part of a truncated or damaged log (every complete
 /// chunk, as `flexair log recover` would keep it) instead of raising.
 ///
-/// Raises `FileError` when the file cannot be read, is not an MCAP file, or (unless
+/// Raises `FileError` when the file cannot be read, is not an MCAP file or not a flexair log
+/// (another writer's, or channels flexair does not write), or (unless
 /// `tolerant`) is truncated or damaged; with `tolerant`, when nothing is complete.
 #[pyfunction]
 #[pyo3(signature = (path, tolerant = false))]

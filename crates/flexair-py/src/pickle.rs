@@ -56,13 +56,15 @@ pub fn reduce<'py, T: Serialize + ?Sized>(
 }
 
 /// [`reduce`] of bytes made by [`dumps`].
-pub fn reduce_bytes<'py>(
-    py: Python<'py>,
-    class: &str,
-    data: &[u8],
-) -> PyResult<Bound<'py, PyAny>> {
+pub fn reduce_bytes<'py>(py: Python<'py>, class: &str, data: &[u8]) -> PyResult<Bound<'py, PyAny>> {
     let f = py.import("flexair")?.getattr("_unpickle")?;
-    let args = PyTuple::new(py, [class.into_pyobject(py)?.into_any(), PyBytes::new(py, data).into_any()])?;
+    let args = PyTuple::new(
+        py,
+        [
+            class.into_pyobject(py)?.into_any(),
+            PyBytes::new(py, data).into_any(),
+        ],
+    )?;
     Ok(PyTuple::new(py, [f, args.into_any()])?.into_any())
 }
 
@@ -103,4 +105,14 @@ pub fn _unpickle(py: Python<'_>, class: &str, data: &[u8]) -> PyResult<Py<PyAny>
             }
         })
     })
+}
+
+/// A hash of numbers by their bits (for `__hash__` of objects compared bit for bit).
+pub fn hash_bits(v: &[f64]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for x in v {
+        x.to_bits().hash(&mut h);
+    }
+    h.finish()
 }

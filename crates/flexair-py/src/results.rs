@@ -194,6 +194,10 @@ impl PyOperatingPoint {
         };
         crate::pickle::reduce(py, "OperatingPoint", &state)
     }
+    /// Hash of the state vector (consistent with `==`).
+    fn __hash__(&self) -> u64 {
+        crate::pickle::hash_bits(&self.op.x)
+    }
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other
             .cast::<PyOperatingPoint>()
@@ -444,10 +448,14 @@ impl PyLinearModel {
         })
     }
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let data = self
-            .state_bytes()
-            .map_err(|e| crate::errors::flexair_error(py, format!("cannot pickle flexair.LinearModel: {e}")))?;
+        let data = self.state_bytes().map_err(|e| {
+            crate::errors::flexair_error(py, format!("cannot pickle flexair.LinearModel: {e}"))
+        })?;
         crate::pickle::reduce_bytes(py, "LinearModel", &data)
+    }
+    /// Hash of A (consistent with `==`).
+    fn __hash__(&self) -> u64 {
+        crate::pickle::hash_bits(&self.lin.a)
     }
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.cast::<PyLinearModel>().is_ok_and(|o| {
@@ -641,7 +649,12 @@ impl PySimResult {
                 "cannot unpickle flexair.SimResult: damaged data (array sizes do not match the signals)".into(),
             ));
         }
-        let (n, mi, p, l) = (m.states.len(), m.inputs.len(), m.outputs.len(), m.loads.len());
+        let (n, mi, p, l) = (
+            m.states.len(),
+            m.inputs.len(),
+            m.outputs.len(),
+            m.loads.len(),
+        );
         Ok(Self {
             t: PyArray1::from_vec(py, s.t).unbind(),
             states: array2(py, s.states, k, n)?.unbind(),

@@ -92,3 +92,36 @@ def test_read_log_refuses_other_mcap_files(tmp_path):
         w.finish()
     with pytest.raises(flexair.FileError, match=r"channel `/pose` has schema \"pose\""):
         flexair.read_log(path2)
+
+
+def test_read_log_reads_groups_written_as_nested_objects(tmp_path):
+    """A log that writes a group as an object (`{"eta": {"wing_bend_1": ...}}`, addressable by
+    Foxglove's message paths) reads as the dotted signal names, with the nested schema's units."""
+    import json
+    from mcap.writer import Writer
+
+    schema = {"title": "flexair.outputs", "type": "object", "properties": {
+        "t": {"type": "number", "description": "simulation time (s)"},
+        "alpha": {"type": ["number", "null"], "description": "unit: rad"},
+        "eta": {"type": "object", "properties": {
+            "wing_bend_1": {"type": ["number", "null"], "description": "unit: m"}}},
+        "load": {"type": "object", "properties": {"root": {"type": "object", "properties": {
+            "mx": {"type": ["number", "null"], "description": "unit: N m"}}}}},
+    }}
+    path = tmp_path / "nested.mcap"
+    rows = [(0.0, 0.01, 0.5, 1e5), (0.1, 0.02, None, -2.5e5)]
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="flexair 0.2.0")
+        sid = w.register_schema(name="flexair.outputs", encoding="jsonschema", data=json.dumps(schema).encode())
+        cid = w.register_channel(topic="/outputs", message_encoding="json", schema_id=sid)
+        for t, a, e, mx in rows:
+            msg = {"t": t, "alpha": a, "eta": {"wing_bend_1": e}, "load": {"root": {"mx": mx}}}
+            w.add_message(channel_id=cid, log_time=int(t * 1e9), publish_time=int(t * 1e9),
+                          data=json.dumps(msg).encode())
+        w.finish()
+    d = flexair.read_log(path)
+    assert list(d["/outputs"]) == ["t", "alpha", "eta.wing_bend_1", "load.root.mx"]
+    assert np.array_equal(d["/outputs"]["eta.wing_bend_1"], [0.5, np.nan], equal_nan=True)
+    assert np.array_equal(d["/outputs"]["load.root.mx"], [1e5, -2.5e5])
+    assert d.units["/outputs"] == {"t": "s", "alpha": "rad", "eta.wing_bend_1": "m", "load.root.mx": "N m"}

@@ -2,7 +2,8 @@
 //! dicts); `tolerant=True` reads the complete part of a truncated log through the core's
 //! recovery (`flexair_core::log::recover_bytes`, in memory).
 //!
-//! Messages are flat JSON objects `{"t": ..., "<signal>": number | null, ...}`; numbers are
+//! Messages are JSON objects `{"t": ..., "<signal>": number | null, ...}` (nested objects
+//! give dotted signal names, so a log that writes groups as objects reads the same); numbers are
 //! parsed with Rust's correctly rounded `f64` parser, so the arrays are bit-identical to what
 //! was simulated (the writer prints the shortest round-trip representation).
 
@@ -35,9 +36,24 @@ fn units_of(schema: Option<&mcap::Schema<'_>>, keys: &[String]) -> Vec<String> {
             if k == "t" {
                 return "s".to_string();
             }
-            props
+            // A flat field, else the path through nested objects' properties.
+            let field = props.as_ref().and_then(|p| {
+                p.get(k).cloned().or_else(|| {
+                    let mut cur = p.clone();
+                    let mut parts = k.split('.').peekable();
+                    while let Some(part) = parts.next() {
+                        let next = cur.get(part)?.clone();
+                        cur = if parts.peek().is_some() {
+                            next.get("properties")?.clone()
+                        } else {
+                            next
+                        };
+                    }
+                    Some(cur)
+                })
+            });
+            field
                 .as_ref()
-                .and_then(|p| p.get(k))
                 .and_then(|p| p.get("description"))
                 .and_then(|d| d.as_str())
                 .and_then(|d| d.strip_prefix("unit: "))
@@ -47,73 +63,108 @@ fn units_of(schema: Option<&mcap::Schema<'_>>, keys: &[String]) -> Vec<String> {
         .collect()
 }
 
-/// Parse a flat JSON object of numbers and nulls into (key, value) pairs.
+/// Parse a JSON object of numbers and nulls into (key, value) pairs. Nested objects (a log
+/// that writes a group such as `{"eta": {"wing_bend_1": ...}}`) give dotted keys
+/// (`eta.wing_bend_1`), the names of the signals.
 fn parse_flat(data: &[u8], out: &mut Vec<(String, f64)>) -> Result<(), String> {
     out.clear();
     let text = std::str::from_utf8(data).map_err(|e| e.to_string())?;
-    let b = text.as_bytes();
     let mut i = 0;
-    let ws = |i: &mut usize| {
-        while *i < b.len() && b[*i].is_ascii_whitespace() {
-            *i += 1;
-        }
-    };
-    ws(&mut i);
-    if b.get(i) != Some(&b'{') {
+    skip_ws(text.as_bytes(), &mut i);
+    parse_object(text, &mut i, "", 0, out)?;
+    skip_ws(text.as_bytes(), &mut i);
+    if i != text.len() {
+        return Err(format!("unexpected text after the object at byte {i}"));
+    }
+    Ok(())
+}
+
+fn skip_ws(b: &[u8], i: &mut usize) {
+    while *i < b.len() && b[*i].is_ascii_whitespace() {
+        *i += 1;
+    }
+}
+
+/// The object at `i` (at `{`), its keys prefixed with `prefix`; `i` ends after its `}`.
+fn parse_object(
+    text: &str,
+    i: &mut usize,
+    prefix: &str,
+    depth: usize,
+    out: &mut Vec<(String, f64)>,
+) -> Result<(), String> {
+    let b = text.as_bytes();
+    if depth > 16 {
+        return Err("objects nested more than 16 deep".into());
+    }
+    if b.get(*i) != Some(&b'{') {
         return Err("expected a JSON object".into());
     }
-    i += 1;
-    ws(&mut i);
-    if b.get(i) == Some(&b'}') {
+    *i += 1;
+    skip_ws(b, i);
+    if b.get(*i) == Some(&b'}') {
+        *i += 1;
         return Ok(());
     }
     loop {
-        ws(&mut i);
-        if b.get(i) != Some(&b'"') {
+        skip_ws(b, i);
+        if b.get(*i) != Some(&b'"') {
             return Err(format!("expected a key at byte {i}"));
         }
-        let start = i;
-        i += 1;
+        let start = *i;
+        *i += 1;
         let mut escaped = false;
-        while i < b.len() && b[i] != b'"' {
-            if b[i] == b'\\' {
+        while *i < b.len() && b[*i] != b'"' {
+            if b[*i] == b'\\' {
                 escaped = true;
-                i += 1;
+                *i += 1;
             }
-            i += 1;
+            *i += 1;
         }
-        if i >= b.len() {
+        if *i >= b.len() {
             return Err("unterminated key".into());
         }
-        let key = if escaped {
-            serde_json::from_str::<String>(&text[start..=i]).map_err(|e| e.to_string())?
+        let name = if escaped {
+            serde_json::from_str::<String>(&text[start..=*i]).map_err(|e| e.to_string())?
         } else {
-            text[start + 1..i].to_string()
+            text[start + 1..*i].to_string()
         };
-        i += 1;
-        ws(&mut i);
-        if b.get(i) != Some(&b':') {
+        let key = if prefix.is_empty() {
+            name
+        } else {
+            format!("{prefix}.{name}")
+        };
+        *i += 1;
+        skip_ws(b, i);
+        if b.get(*i) != Some(&b':') {
             return Err(format!("expected ':' after key `{key}`"));
         }
-        i += 1;
-        ws(&mut i);
-        let vstart = i;
-        while i < b.len() && !matches!(b[i], b',' | b'}') && !b[i].is_ascii_whitespace() {
-            i += 1;
-        }
-        let token = &text[vstart..i];
-        let v = if token == "null" {
-            f64::NAN
+        *i += 1;
+        skip_ws(b, i);
+        if b.get(*i) == Some(&b'{') {
+            parse_object(text, i, &key, depth + 1, out)?;
         } else {
-            token
-                .parse::<f64>()
-                .map_err(|_| format!("value of `{key}` is not a number: `{token}`"))?
-        };
-        out.push((key, v));
-        ws(&mut i);
-        match b.get(i) {
-            Some(b',') => i += 1,
-            Some(b'}') => return Ok(()),
+            let vstart = *i;
+            while *i < b.len() && !matches!(b[*i], b',' | b'}') && !b[*i].is_ascii_whitespace() {
+                *i += 1;
+            }
+            let token = &text[vstart..*i];
+            let v = if token == "null" {
+                f64::NAN
+            } else {
+                token
+                    .parse::<f64>()
+                    .map_err(|_| format!("value of `{key}` is not a number: `{token}`"))?
+            };
+            out.push((key, v));
+        }
+        skip_ws(b, i);
+        match b.get(*i) {
+            Some(b',') => *i += 1,
+            Some(b'}') => {
+                *i += 1;
+                return Ok(());
+            }
             _ => return Err("expected ',' or '}'".into()),
         }
     }

@@ -146,13 +146,7 @@ pub fn run(a: FitAeroArgs) -> Result<(), Error> {
     let text = if let Some(t) = edited {
         t
     } else {
-        let body = match format {
-            Format::Yaml => serde_saphyr::to_string(&spec)
-                .map_err(|e| Error::invalid("output", e.to_string()))?,
-            Format::Toml => {
-                toml::to_string(&spec).map_err(|e| Error::invalid("output", e.to_string()))?
-            }
-        };
+        let body = flexair_core::unsteady_fit::spec_text(&spec, format)?;
         format!(
             "# Written by `{command}`: gaf.unsteady.models fitted to gaf.unsteady.tabulated.\n{body}"
         )

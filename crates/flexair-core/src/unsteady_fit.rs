@@ -17,9 +17,14 @@
 //!
 //! Fit range: `fit.k_max` limits the tabulated points the fit uses (the whole table by
 //! default); p-k keeps the whole table.
+//!
+//! [`fit_aircraft`] is `fit-aero` on a spec (Python's `Aircraft.fit_aero`; the CLI command
+//! adds the p-k focus and the in-place edit of the file's text) and [`spec_text`] a whole spec
+//! as text (both faces).
 
 use crate::error::Error;
-use crate::spec::{GafSpec, RfaKind, RfaModelSpec, TabulatedGafSpec};
+use crate::spec::load::Format;
+use crate::spec::{AircraftSpec, GafSpec, RfaKind, RfaModelSpec, TabulatedGafSpec};
 use faer::Mat;
 use flexair_aero::minstate::{MinStateFitOptions, fit_minimum_state};
 use flexair_aero::rfa::{
@@ -452,4 +457,37 @@ fn focus_errors(
         .zip(ks)
         .map(|(error, &k)| FocusError { k, error })
         .collect()
+}
+
+/// `spec` with `gaf.unsteady.models` fitted to `gaf.unsteady.tabulated` ([`fit`]) and the
+/// quasi-steady matrices dropped, and the error report per node: `lags` overrides
+/// `gaf.unsteady.fit.lags` (ignored when lag roots are given).
+pub fn fit_aircraft(
+    spec: &AircraftSpec,
+    lags: Option<usize>,
+) -> Result<(AircraftSpec, Vec<NodeFitReport>), Error> {
+    let mut spec = spec.clone();
+    let gaf = spec
+        .gaf
+        .as_mut()
+        .ok_or_else(|| Error::invalid("gaf", "the file has no [gaf] section"))?;
+    if let (Some(n), Some(u)) = (lags, gaf.unsteady.as_mut()) {
+        u.fit.lags = Some(n);
+    }
+    let (models, reports) = fit(gaf)?;
+    if let Some(u) = gaf.unsteady.as_mut() {
+        u.models = models;
+    }
+    gaf.quasi_steady = None;
+    Ok((spec, reports))
+}
+
+/// `spec` as the text of an aircraft file in `format`.
+pub fn spec_text(spec: &AircraftSpec, format: Format) -> Result<String, Error> {
+    match format {
+        Format::Yaml => {
+            serde_saphyr::to_string(spec).map_err(|e| Error::invalid("output", e.to_string()))
+        }
+        Format::Toml => toml::to_string(spec).map_err(|e| Error::invalid("output", e.to_string())),
+    }
 }

@@ -3,7 +3,8 @@
 
 use clap::Args;
 use flexair_core::spec::AircraftSpec;
-use flexair_core::spec::load::{Located, read_aircraft};
+use flexair_core::spec::external::ExternalOptions;
+use flexair_core::spec::load::{Located, read_aircraft_with};
 use flexair_core::{Error, LoadedAircraft};
 use std::path::Path;
 
@@ -13,6 +14,11 @@ pub struct SetFlags {
     /// last value of a path counts). `flexair params FILE` lists the paths with their units.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = parse_set)]
     pub set: Vec<(String, f64)>,
+    /// Accept external matrix files outside the aircraft file's folder (`..`, absolute paths,
+    /// symbolic links out), refused by default (docs/aircraft-format.md, *External matrix
+    /// files*).
+    #[arg(long)]
+    pub allow_external_files: bool,
 }
 
 /// `PATH=VALUE` -> (path, value); the message names the argument.
@@ -34,18 +40,23 @@ fn parse_set(s: &str) -> Result<(String, f64), String> {
 impl SetFlags {
     /// Load `file` and apply the changes (validated like the file itself).
     pub fn load(&self, file: &Path) -> Result<LoadedAircraft, Error> {
-        let loaded = flexair_core::load_aircraft(file)?;
+        let loaded = flexair_core::load_aircraft_opts(file, self.external())?;
         loaded.with_params(&self.set)
     }
 
     /// Read the spec of `file` with the changes set (paths, finiteness and integers checked;
     /// for commands that work on the spec before it is a model, e.g. `fit-aero`).
     pub fn load_spec(&self, file: &Path) -> Result<Located<AircraftSpec>, Error> {
-        let spec = read_aircraft(file)?;
+        let spec = read_aircraft_with(file, self.external())?;
         if self.set.is_empty() {
             return Ok(spec);
         }
         flexair_core::params::set(&spec, &self.set)
+    }
+
+    /// The rules for external matrix files.
+    pub fn external(&self) -> ExternalOptions {
+        ExternalOptions::allowing_outside(self.allow_external_files)
     }
 
     /// The changes as `PATH=VALUE`, comma separated (empty when none).

@@ -71,7 +71,26 @@ pub fn load_aircraft_with(
     path: &Path,
     registry: &components::Registry,
 ) -> Result<LoadedAircraft, Error> {
-    let source = spec::load::read_aircraft(path)?;
+    load_aircraft_with_opts(path, registry, spec::external::ExternalOptions::default())
+}
+
+/// [`load_aircraft`] with the rules `opts` for external matrix files (whether they may leave
+/// the aircraft file's folder, their size limits; docs/aircraft-format.md, *External matrix
+/// files*).
+pub fn load_aircraft_opts(
+    path: &Path,
+    opts: spec::external::ExternalOptions,
+) -> Result<LoadedAircraft, Error> {
+    load_aircraft_with_opts(path, &components::Registry::builtin(), opts)
+}
+
+/// [`load_aircraft_with`] and [`load_aircraft_opts`] together.
+pub fn load_aircraft_with_opts(
+    path: &Path,
+    registry: &components::Registry,
+    opts: spec::external::ExternalOptions,
+) -> Result<LoadedAircraft, Error> {
+    let source = spec::load::read_aircraft_with(path, opts)?;
     let model = Arc::new(model::build_with(&source, registry)?);
     Ok(LoadedAircraft {
         model,

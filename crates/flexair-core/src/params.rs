@@ -513,6 +513,7 @@ fn set_values(
         file: src.file.clone(),
         source: src.source.clone(),
         format: src.format,
+        external: src.external.clone(),
     };
     Ok((source, applied))
 }

@@ -690,6 +690,7 @@ fn log_info(
             Format::Toml => "application/toml".into(),
             Format::Yaml => "application/yaml".into(),
         },
+        external: a.source.external.clone(),
         ..Default::default()
     };
     let md = &mut info.metadata;

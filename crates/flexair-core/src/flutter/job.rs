@@ -389,6 +389,7 @@ fn log_info(a: &LoadedAircraft, t: &LogTarget, s: &VerifySettings, tag: &str) ->
             Format::Toml => "application/toml".into(),
             Format::Yaml => "application/yaml".into(),
         },
+        external: a.source.external.clone(),
         ..Default::default()
     };
     let md = &mut info.metadata;

@@ -10,7 +10,9 @@
 //! `flexair.start`, written when the log is created, holds the version, solver, step and
 //! command line; the `flexair` record written when the log is finished repeats them and adds the
 //! solver statistics and the `outcome` (`completed`, `error` or `interrupted`). The exact
-//! aircraft file is attached, so a log is self-describing and reproducible.
+//! aircraft file is attached, so a log is self-describing and reproducible, and with it the
+//! external matrix files it references (up to 16 MiB each; every one is recorded with its
+//! SHA-256 in the metadata `external_files`).
 //!
 //! Faults: a logger that is dropped without being finished (an early return on an error, a
 //! panic) still finishes its file, with an `interrupted` event. A process that is killed loses
@@ -147,6 +149,10 @@ pub struct LogInfo {
     pub aircraft_text: String,
     /// Media type of the attachment (`application/toml` or `application/yaml`).
     pub aircraft_media_type: String,
+    /// The external matrix files of the aircraft: each attached under the path the aircraft
+    /// file writes when it is at most [`crate::spec::external::ATTACH_MAX_BYTES`], and all
+    /// recorded (path, size, SHA-256, whether attached) in the metadata `external_files`.
+    pub external: crate::spec::external::ExternalFiles,
 }
 
 /// What finishing a log wrote.
@@ -290,7 +296,23 @@ impl McapLogger {
                 data: std::borrow::Cow::Borrowed(info.aircraft_text.as_bytes()),
             })
             .map_err(err)?;
+        for f in &info.external.files {
+            if let Some(data) = &f.data {
+                writer
+                    .attach(&mcap::Attachment {
+                        log_time: 0,
+                        create_time: 0,
+                        name: f.reference.clone(),
+                        media_type: f.media_type.clone(),
+                        data: std::borrow::Cow::Borrowed(data),
+                    })
+                    .map_err(err)?;
+            }
+        }
         let mut metadata = info.metadata.clone();
+        if !info.external.is_empty() {
+            metadata.insert("external_files".into(), info.external.metadata());
+        }
         metadata.insert("version".into(), env!("CARGO_PKG_VERSION").into());
         metadata.insert("aircraft".into(), model.name.clone());
         writer

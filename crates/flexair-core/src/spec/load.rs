@@ -1,5 +1,6 @@
 //! Reading a file: syntax (TOML or YAML) -> located tree -> schema check -> typed spec.
 
+use super::external::{self, ExternalFiles, ExternalOptions};
 use super::tree::{self, Locator, Node};
 use super::{AircraftSpec, schema_check};
 use crate::error::{ConfigErrors, Diagnostic, Error};
@@ -40,13 +41,17 @@ impl Format {
 /// problems. The aircraft's rules are those of [`crate::model::build()`] (they need the whole
 /// model), so [`AircraftSpec`] has none here.
 pub trait Rules {
+    /// Whether its matrices may be given by external files ([`external`]): the aircraft's.
+    const EXTERNAL_FILES: bool = false;
     /// Every problem, with its field path.
     fn rules(&self) -> Vec<(String, String)> {
         Vec::new()
     }
 }
 
-impl Rules for AircraftSpec {}
+impl Rules for AircraftSpec {
+    const EXTERNAL_FILES: bool = true;
+}
 
 /// A typed spec together with what is needed to point back at the source.
 #[derive(Debug, Clone)]
@@ -61,6 +66,9 @@ pub struct Located<T> {
     pub source: String,
     /// Its syntax.
     pub format: Format,
+    /// The external matrix files its numbers were read from ([`external`]; the spec holds the
+    /// numbers, `source` the references).
+    pub external: ExternalFiles,
 }
 
 impl<T> Located<T> {
@@ -78,9 +86,19 @@ impl<T> Located<T> {
     }
 }
 
-/// Read a file and parse it as `T` (format from the extension).
+/// Read a file and parse it as `T` (format from the extension); external matrix files with
+/// the default [`ExternalOptions`].
 pub fn read_file<T: DeserializeOwned + JsonSchema + Rules>(
     path: &Path,
+) -> Result<Located<T>, Error> {
+    read_file_with(path, ExternalOptions::default())
+}
+
+/// [`read_file`] with the rules `opts` for external matrix files (relative to the file's
+/// folder).
+pub fn read_file_with<T: DeserializeOwned + JsonSchema + Rules>(
+    path: &Path,
+    opts: ExternalOptions,
 ) -> Result<Located<T>, Error> {
     let file = path.display().to_string();
     let format = Format::from_path(path).ok_or_else(|| {
@@ -99,7 +117,12 @@ pub fn read_file<T: DeserializeOwned + JsonSchema + Rules>(
         path: file.clone(),
         source,
     })?;
-    parse_bytes(&file, &bytes, format)
+    let text = decode_utf8(&file, &bytes)?;
+    let base = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    parse_str_in(&file, text, format, Some(&base), opts)
 }
 
 /// `bytes` as UTF-8 text, or a diagnostic at the first invalid byte: its line, its column (in
@@ -145,11 +168,24 @@ pub fn parse_bytes<T: DeserializeOwned + JsonSchema + Rules>(
     parse_str(file, decode_utf8(file, bytes)?, format)
 }
 
-/// Parse `text` as `T`. `file` is only used in messages.
+/// Parse `text` as `T`. `file` is only used in messages. Without a folder, an external matrix
+/// file is an error ([`parse_str_in`]).
 pub fn parse_str<T: DeserializeOwned + JsonSchema + Rules>(
     file: &str,
     text: &str,
     format: Format,
+) -> Result<Located<T>, Error> {
+    parse_str_in(file, text, format, None, ExternalOptions::default())
+}
+
+/// [`parse_str`] with external matrix files relative to the folder `base` under the rules
+/// `opts`.
+pub fn parse_str_in<T: DeserializeOwned + JsonSchema + Rules>(
+    file: &str,
+    text: &str,
+    format: Format,
+    base: Option<&Path>,
+    opts: ExternalOptions,
 ) -> Result<Located<T>, Error> {
     let node: Node = match format {
         Format::Toml => tree::parse_toml(file, text),
@@ -161,7 +197,7 @@ pub fn parse_str<T: DeserializeOwned + JsonSchema + Rules>(
             diagnostics,
         })
     })?;
-    from_tree(file, node, text.to_string(), format)
+    from_tree(file, node, text.to_string(), format, base, opts)
 }
 
 /// `T` from a value without source text (a Python dict, say): the same schema check and
@@ -173,15 +209,25 @@ pub fn from_value<T: DeserializeOwned + JsonSchema + Rules>(
     source: String,
     format: Format,
 ) -> Result<Located<T>, Error> {
-    from_tree(file, tree::from_json(value), source, format)
+    from_tree(
+        file,
+        tree::from_json(value),
+        source,
+        format,
+        None,
+        ExternalOptions::default(),
+    )
 }
 
-/// Schema check and typed deserialization of a located tree.
+/// External files resolved (for `T::EXTERNAL_FILES`), schema check and typed deserialization
+/// of a located tree.
 fn from_tree<T: DeserializeOwned + JsonSchema + Rules>(
     file: &str,
-    node: Node,
+    mut node: Node,
     source: String,
     format: Format,
+    base: Option<&Path>,
+    opts: ExternalOptions,
 ) -> Result<Located<T>, Error> {
     let fail = |diagnostics: Vec<Diagnostic>| {
         Error::Config(ConfigErrors {
@@ -190,6 +236,11 @@ fn from_tree<T: DeserializeOwned + JsonSchema + Rules>(
         })
     };
     let schema = serde_json::to_value(schemars::schema_for!(T)).unwrap_or(serde_json::Value::Null);
+    let ext = if T::EXTERNAL_FILES {
+        external::resolve(file, base, &mut node, &schema, opts).map_err(fail)?
+    } else {
+        ExternalFiles::default()
+    };
     let problems = schema_check::check(&node, &schema);
     if !problems.is_empty() {
         return Err(fail(
@@ -243,10 +294,19 @@ fn from_tree<T: DeserializeOwned + JsonSchema + Rules>(
         file: file.to_string(),
         source,
         format,
+        external: ext,
     })
 }
 
 /// Read an aircraft file.
 pub fn read_aircraft(path: &Path) -> Result<Located<AircraftSpec>, Error> {
     read_file(path)
+}
+
+/// Read an aircraft file with the rules `opts` for its external matrix files.
+pub fn read_aircraft_with(
+    path: &Path,
+    opts: ExternalOptions,
+) -> Result<Located<AircraftSpec>, Error> {
+    read_file_with(path, opts)
 }

@@ -10,6 +10,7 @@
 //! in their name (`frequency_hz`, `min_deg`, `area_m2`). The full reference, with every key, is
 //! `docs/aircraft-format.md`.
 
+pub mod external;
 pub mod load;
 pub mod op4;
 pub mod schema_check;

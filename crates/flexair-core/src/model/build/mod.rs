@@ -118,6 +118,7 @@ pub fn build_with(src: &Located<AircraftSpec>, registry: &Registry) -> Result<Mo
     }
     let mut diags = cx.diags;
     diags.sort_by_key(|d| (d.line, d.column));
+    crate::spec::external::annotate(&src.external, &mut diags);
     Err(Error::Config(ConfigErrors {
         file: src.file.clone(),
         diagnostics: diags,

@@ -316,14 +316,22 @@ fn py_repr(obj: Option<&Bound<'_, PyAny>>) -> String {
 
 #[pymethods]
 impl PyAircraft {
-    /// Load and validate an aircraft file (`.toml`, `.yaml` or `.yml`).
+    /// Load and validate an aircraft file (`.toml`, `.yaml` or `.yml`). Its matrices may be
+    /// external files (`{ file = "k.npy" }`) inside its folder; `allow_external_files=True`
+    /// accepts files outside it (`..`, absolute paths, symbolic links out).
     ///
     /// Raises `FileError` (an `OSError`) when the file cannot be read and `ConfigError` (with
     /// `file`, `diagnostics`) listing every problem with line, column and field path.
     #[staticmethod]
-    fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+    #[pyo3(signature = (path, allow_external_files = false))]
+    fn from_file(py: Python<'_>, path: PathBuf, allow_external_files: bool) -> PyResult<Self> {
         guard(py, || {
-            let loaded = py.detach(|| flexair_core::load_aircraft(&path)).py(py)?;
+            let opts = flexair_core::spec::external::ExternalOptions::allowing_outside(
+                allow_external_files,
+            );
+            let loaded = py
+                .detach(|| flexair_core::load_aircraft_opts(&path, opts))
+                .py(py)?;
             Ok(Self {
                 loaded,
                 path: Some(path),
@@ -370,6 +378,22 @@ impl PyAircraft {
     /// lists them, e.g. `"mass.mass_kg"`, `"modes.wing_bend_1.frequency_hz"`) to numbers. The
     /// same rules apply as to a file: an unknown path raises `InputError` naming the nearest
     /// paths, a value that breaks a rule raises `ConfigError` located at the field's line.
+    /// The external matrix files the aircraft was loaded from: dicts with `file` (as the
+    /// aircraft file writes it), `path`, `fields`, `size_bytes`, `sha256`, `attached` (whether
+    /// a log attaches it). The numbers are in the aircraft; the files are not read again.
+    #[getter]
+    fn external_files(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let records: Vec<serde_json::Value> = self
+            .loaded
+            .source
+            .external
+            .files
+            .iter()
+            .map(|f| f.record())
+            .collect();
+        crate::convert::json_to_py(py, &serde_json::Value::Array(records))
+    }
+
     fn with_params(&self, py: Python<'_>, changes: &Bound<'_, PyDict>) -> PyResult<Self> {
         guard(py, || {
             let mut list = Vec::with_capacity(changes.len());

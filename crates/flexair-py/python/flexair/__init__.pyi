@@ -285,14 +285,19 @@ class Aircraft:
     """An aircraft loaded and validated (immutable, thread-safe)."""
 
     @staticmethod
-    def from_file(path: PathLike) -> Aircraft:
-        """Load a .toml, .yaml or .yml file."""
+    def from_file(path: PathLike, allow_external_files: bool = False) -> Aircraft:
+        """Load a .toml, .yaml or .yml file; `allow_external_files` accepts external matrix
+        files outside its folder."""
     @staticmethod
     def from_str(text: str, format: Literal["toml", "yaml", "yml"] = "toml", name: str = "<string>") -> Aircraft:
         """Load aircraft text."""
     @staticmethod
     def from_dict(d: Mapping[str, Any], name: str = "<dict>") -> Aircraft:
         """Load a dict with the file's structure (errors name the dict path)."""
+    @property
+    def external_files(self) -> list[dict[str, Any]]:
+        """The external matrix files read: `file`, `path`, `fields`, `size_bytes`, `sha256`,
+        `attached`."""
     def with_params(self, changes: Mapping[str, float]) -> Aircraft:
         """A new aircraft with named parameters set (paths as `params()` lists them)."""
     def params(self) -> list[dict[str, Any]]:

@@ -16,6 +16,15 @@ pub fn run(file: &Path, set: &SetFlags) -> Result<(), Error> {
     for n in &m.notes {
         say!("  note: {n}");
     }
+    for f in &loaded.source.external.files {
+        say!(
+            "  external file {} ({} bytes, SHA-256 {}): {}",
+            f.reference,
+            f.size,
+            f.sha256,
+            f.fields.join(", ")
+        );
+    }
     if m.clamped {
         say!(
             "  clamped model (kind = \"clamped\"): the rigid-body states are held (a fictitious unit body; no mass properties, no rigid aerodynamics)"

@@ -794,6 +794,14 @@ fn bad_references_are_located_errors() {
         opts,
     );
     assert!(e.contains("unknown key"), "{e}");
+    let e = located_error(
+        &d,
+        &with(&|f| f.m = r#"{ name = "M" }"#.into()),
+        "generalized_mass_kg",
+        "missing key `file`",
+        opts,
+    );
+    assert!(e.contains("reference to an external file"), "{e}");
 
     // Out of the folder: `..`, an absolute path, a symbolic link out. Refused by default,
     // accepted when allowed (and then the same model).

@@ -346,8 +346,12 @@ impl<'a> Resolver<'a> {
     }
 
     fn walk(&mut self, node: &mut Node, schema: &'a Value, path: &str) {
-        if is_reference(node)
+        // A table where a matrix is expected is a reference (its keys are checked); where a
+        // vector is, only one with `file` (the schema check reports other tables).
+        let table = matches!(node.kind, Kind::Map(_));
+        if table
             && let Some(want) = self.want(schema)
+            && (want != Want::Vector || is_reference(node))
         {
             match want {
                 Want::Vector => {
@@ -395,7 +399,10 @@ impl<'a> Resolver<'a> {
                 let sub = bs
                     .iter()
                     .find_map(|s| s.get("items").filter(|i| i.is_object()));
-                if let Some(sub) = sub {
+                // Rows of numbers hold no reference: not walked number by number.
+                if let Some(sub) = sub
+                    && self.array_depth(sub, 0) != Some(0)
+                {
                     for (i, it) in items.iter_mut().enumerate() {
                         self.walk(it, sub, &format!("{path}[{i}]"));
                     }
@@ -717,6 +724,13 @@ fn parse_reference(entries: &[Entry]) -> Result<Reference, String> {
                 ));
             }
         }
+    }
+    if r.file.is_empty() {
+        return Err(
+            "expected a matrix (an array of rows of numbers) or a reference to an external \
+             file: `{ file = \"...\" }` (missing key `file`)"
+                .into(),
+        );
     }
     Ok(r)
 }

@@ -324,7 +324,7 @@ fn flat(l: &[Mat]) -> Vec<f64> {
 fn npy_mat(m: &Mat, descr: &str, fortran: bool, version: u8) -> Vec<u8> {
     npy(
         &[m.len(), m[0].len()],
-        &flat(&[m.clone()]),
+        &flat(std::slice::from_ref(m)),
         None,
         descr,
         fortran,

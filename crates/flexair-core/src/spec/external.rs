@@ -33,7 +33,7 @@
 
 use super::op4;
 use super::tree::{Entry, Kind, Node, join};
-use crate::error::{ConfigErrors, Diagnostic, Error};
+use crate::error::{Diagnostic, Error};
 use serde_json::Value;
 use sha2::Digest as _;
 use std::collections::BTreeMap;
@@ -1145,14 +1145,6 @@ fn parse_header(h: &str) -> Result<Header, String> {
         rest = rest.strip_prefix(',').unwrap_or(rest).trim_start();
     }
     Ok(out)
-}
-
-/// The error of [`resolve`] as the crate's error.
-pub fn config_error(file: &str, diagnostics: Vec<Diagnostic>) -> Error {
-    Error::Config(ConfigErrors {
-        file: file.to_string(),
-        diagnostics,
-    })
 }
 
 #[cfg(test)]

@@ -90,7 +90,7 @@ impl ExternalOptions {
 
 /// One external file an aircraft was loaded from (read, and parsed as the matrices it is
 /// referenced for).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Clone, PartialEq, Eq)]
 pub struct ExternalFile {
     /// The path as the aircraft file writes it (first reference).
     pub reference: String,
@@ -107,6 +107,24 @@ pub struct ExternalFile {
     /// The contents, kept when at most [`ExternalOptions::attach_max_bytes`] (what logs
     /// attach).
     pub data: Option<Arc<[u8]>>,
+}
+
+impl std::fmt::Debug for ExternalFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The contents by their length only (up to 16 MiB).
+        f.debug_struct("ExternalFile")
+            .field("reference", &self.reference)
+            .field("path", &self.path)
+            .field("fields", &self.fields)
+            .field("size", &self.size)
+            .field("sha256", &self.sha256)
+            .field("media_type", &self.media_type)
+            .field(
+                "data",
+                &self.data.as_ref().map(|d| format!("{} bytes", d.len())),
+            )
+            .finish()
+    }
 }
 
 impl ExternalFile {

@@ -553,6 +553,13 @@ fn references_give_the_inline_model_exactly() {
                 .generalized_mass_kg[0][0],
             80.0
         );
+        // Positions without the files (a spec rebuilt elsewhere): the reference's line.
+        let text = std::fs::read_to_string(d.join(name)).unwrap();
+        let loc = flexair_core::spec::load::locator_of(name, &text, format).unwrap();
+        assert_eq!(
+            loc.locate("structure.generalized_mass_kg[1][0]").0,
+            line_of(&text, "generalized_mass_kg")
+        );
         // The same model: the same flutter eigenvalues, number for number.
         let (ra, rb) = (sweep(&inline), sweep(&refs));
         for (ma, mb) in ra.modes.iter().zip(&rb.modes) {

@@ -310,3 +310,16 @@ pub fn read_aircraft_with(
 ) -> Result<Located<AircraftSpec>, Error> {
     read_file_with(path, opts)
 }
+
+/// The positions of the field paths of `text` without checking or resolving anything (for a
+/// spec rebuilt from elsewhere, e.g. unpickled, whose later diagnostics should still point at
+/// the source): a path inside an external matrix is located at its reference. `None` on a
+/// syntax error.
+pub fn locator_of(file: &str, text: &str, format: Format) -> Option<Locator> {
+    let node = match format {
+        Format::Toml => tree::parse_toml(file, text),
+        Format::Yaml => tree::parse_yaml(file, text),
+    }
+    .ok()?;
+    Some(Locator::new(&node))
+}

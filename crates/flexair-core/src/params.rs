@@ -514,6 +514,7 @@ fn set_values(
         file: src.file.clone(),
         source: src.source.clone(),
         format: src.format,
+        external: src.external.clone(),
     };
     Ok((source, applied))
 }

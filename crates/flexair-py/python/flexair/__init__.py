@@ -39,6 +39,10 @@ Quick start::
 
     logs = flexair.read_log("run.mcap")                 # {"/state": {"t": ..., "u": ...}, ...}
 
+    # A study: one row per case in a pandas DataFrame (local threads, any Executor or Dask).
+    df = flexair.study.run(ac, [{"airspeed": v, "altitude": h} for v in (200.0, 230.0)
+                                for h in (5000.0, 9000.0)], "trim")
+
 Errors derive from ``FlexairError``: ``ConfigError`` (file problems with line, column and
 field path), ``TrimError`` (why a trim failed), ``SimulationError`` (integration failure),
 ``InputError`` (bad arguments; also a ``ValueError``) and ``FileError`` (also an ``OSError``).
@@ -64,6 +68,7 @@ from ._flexair import (
 )
 
 from . import _flexair
+from . import study  # noqa: E402  (flexair.study.run: studies over many cases)
 
 
 class Log(dict):
@@ -100,6 +105,7 @@ __all__ = [
     "SimResult",
     "Simulator",
     "FlutterResult",
+    "study",
     "read_log",
     "Log",
     "read_op4",

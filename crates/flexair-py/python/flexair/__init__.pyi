@@ -549,4 +549,9 @@ def read_op4(path: PathLike) -> dict[str, Any]:
     sparse (BIGMAT too): float64 arrays for real types, complex128 for complex ones, shape
     (rows, columns). Raises ConfigError (line, or byte offset) for a malformed file."""
 
+# Studies (pure Python, typed in flexair/study.py; docs/python.md "Studies"):
+# flexair.study.run(aircraft, cases, task, executor=None, out=None, resume=False,
+# progress=False, options=None) -> pandas.DataFrame, flexair.study.read_results(path).
+from . import study as study
+
 __all__: list[str]

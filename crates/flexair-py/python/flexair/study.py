@@ -425,7 +425,7 @@ def _write(df, out) -> None:
             import pyarrow  # noqa: F401
         except ImportError as e:
             raise ImportError(
-                f"writing {out!r} needs pyarrow (pip install pyarrow), or use a .jsonl output"
+                f"writing {out!r} needs pyarrow (pip install pyarrow), or use a .jsonl output ({e})"
             ) from e
         tmp = out + ".tmp"
         df.to_parquet(tmp, engine="pyarrow", index=False)
@@ -449,7 +449,7 @@ def read_results(path):
         try:
             import pyarrow  # noqa: F401
         except ImportError as e:
-            raise ImportError(f"reading {path!r} needs pyarrow (pip install pyarrow)") from e
+            raise ImportError(f"reading {path!r} needs pyarrow (pip install pyarrow) ({e})") from e
         df = pd.read_parquet(path, engine="pyarrow")
     elif path.endswith(".jsonl"):
         columns: list[str] = []
@@ -502,7 +502,7 @@ def run(
             try:
                 import pyarrow  # noqa: F401
             except ImportError as e:
-                raise ImportError(f"out={out!r} needs pyarrow (pip install pyarrow), or use a .jsonl output") from e
+                raise ImportError(f"out={out!r} needs pyarrow (pip install pyarrow), or use a .jsonl output ({e})") from e
 
     cases = _case_list(cases)
     param_paths = {p["path"] for p in aircraft.params()}

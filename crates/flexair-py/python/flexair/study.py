@@ -345,9 +345,9 @@ def _is_missing(v) -> bool:
     return v is None or (isinstance(v, float) and math.isnan(v))
 
 
-def _previous(out, cases) -> dict[int, dict[str, Any]]:
-    """Rows of an existing output that match a case (same case_id and case values) and
-    succeeded."""
+def _previous(out, cases, input_keys) -> dict[int, dict[str, Any]]:
+    """Rows of an existing output that match a case (same case_id, same case values, no other
+    input set: `input_keys` are the parameter paths and conditions) and succeeded."""
     if out is None or not os.path.exists(out):
         return {}
     df = read_results(out)
@@ -360,7 +360,8 @@ def _previous(out, cases) -> dict[int, dict[str, Any]]:
         if not isinstance(i, int) or not 0 <= i < len(cases) or not _is_missing(rec.get("error_type")):
             continue
         case = cases[i]
-        if all(k in rec and _same(rec[k], v) for k, v in case.items()):
+        extra = [k for k in rec if k in input_keys and k not in case and not _is_missing(rec[k])]
+        if not extra and all(k in rec and _same(rec[k], v) for k, v in case.items()):
             keep[i] = rec
     return keep
 
@@ -507,7 +508,8 @@ def run(
     cases = _case_list(cases)
     param_paths = {p["path"] for p in aircraft.params()}
     split = [_split(c, param_paths, task, i) for i, c in enumerate(cases)]
-    previous = _previous(out, cases) if resume else {}
+    input_keys = param_paths | (set() if callable(task) else set(TASKS[task]))
+    previous = _previous(out, cases, input_keys) if resume else {}
     todo = [i for i in range(len(cases)) if i not in previous]
 
     blob = pickle.dumps(aircraft)

@@ -53,16 +53,24 @@ def test_trim_rows_equal_direct_trims(ac, inline_table):
     assert list(df["case_id"]) == list(range(40))
     assert list(df.columns[:3]) == ["case_id", "airspeed", "altitude"]
     assert list(df.columns[-2:]) == ["error_type", "error"]
+    ok = 0
     for c, row in zip(grid(), df.to_dict("records")):
         assert row["airspeed"] == c["airspeed"] and row["altitude"] == c["altitude"]
+        try:
+            op = ac.trim(**c)
+        except flexair.TrimError as e:  # a slow, high case beyond the stall: recorded
+            assert row["error_type"] == "TrimError" and row["error"] == str(e)
+            assert row["converged"] is False and row["iterations"] == e.iterations
+            continue
+        ok += 1
         assert row["error_type"] is None and row["error"] is None
-        op = ac.trim(**c)
         assert row["converged"] is True
         assert row["iterations"] == op.iterations
         assert row["residual_norm"] == op.residual_norm
         for n, v in op.inputs.items():
             assert row[f"input.{n}"] == v
         assert row["output.alpha"] == op.outputs["alpha"]
+    assert ok >= 30
 
 
 def test_thread_pool_equals_inline(ac, inline_table):

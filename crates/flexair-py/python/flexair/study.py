@@ -305,13 +305,14 @@ def _case_list(cases) -> list[dict[str, Any]]:
         records = cases.to_dict("records")
         out = []
         for r in records:  # a NaN cell is "not set" (ragged grids)
-            out.append({str(k): _scalar(v) for k, v in r.items() if not (isinstance(v, float) and math.isnan(v))})
+            r = {str(k): _plain(v) for k, v in r.items()}
+            out.append({k: v for k, v in r.items() if not _is_missing(v)})
         return out
     out = []
     for i, c in enumerate(cases):
         if not isinstance(c, Mapping):
             raise InputError(f"cases[{i}]: expected a dict of conditions and parameter paths, got {type(c).__name__}")
-        out.append({str(k): (_scalar(v) if not isinstance(v, (list, tuple, dict)) else v) for k, v in c.items()})
+        out.append({str(k): _plain(v) for k, v in c.items()})
     return out
 
 
@@ -341,6 +342,11 @@ def _same(a, b) -> bool:
     return a == b
 
 
+def _plain(v: Any) -> Any:
+    """A value read back from a table as plain Python (numpy scalars and arrays included)."""
+    return v.tolist() if hasattr(v, "tolist") and callable(v.tolist) else v
+
+
 def _is_missing(v) -> bool:
     return v is None or (isinstance(v, float) and math.isnan(v))
 
@@ -355,7 +361,7 @@ def _previous(out, cases, input_keys) -> dict[int, dict[str, Any]]:
         return {}
     keep = {}
     for rec in df.to_dict("records"):
-        rec = {k: _scalar(v) if not isinstance(v, (list, tuple, dict)) else v for k, v in rec.items()}
+        rec = {k: _plain(v) for k, v in rec.items()}
         i = rec.get("case_id")
         if not isinstance(i, int) or not 0 <= i < len(cases) or not _is_missing(rec.get("error_type")):
             continue
@@ -434,7 +440,7 @@ def _write(df, out) -> None:
         tmp = out + ".tmp"
         with open(tmp, "w", encoding="utf-8") as f:
             for rec in df.to_dict("records"):
-                rec = {k: (None if _is_missing(v) else _scalar(v) if not isinstance(v, (list, tuple, dict)) else v) for k, v in rec.items()}
+                rec = {k: (None if _is_missing(v) else _plain(v)) for k, v in rec.items()}
                 f.write(json.dumps(rec, allow_nan=False) + "\n")
     else:
         raise InputError(f"out={out!r}: expected a .parquet or .jsonl file name")

@@ -218,3 +218,27 @@ def test_parquet_without_pyarrow_is_a_clear_error(ac, tmp_path, monkeypatch):
     monkeypatch.setattr(builtins, "__import__", no_pyarrow)
     with pytest.raises(ImportError, match="needs pyarrow"):
         study.run(ac, [{}], "trim", out=tmp_path / "x.parquet")
+
+
+def test_flutter_rows_equal_direct_flutter(root):
+    ts = flexair.Aircraft.from_file(root / "tests" / "fixtures" / "typical_section.toml")
+    opts = {"speeds": "30:200:5", "clamped": True}
+    df = study.run(ts, [{"altitude": 0.0}, {"altitude": 1000.0}], "flutter", options=opts)
+    for row in df.to_dict("records"):
+        r = ts.flutter(altitude=row["altitude"], threads=1, **opts)
+        assert row["error_type"] is None, row["error"]
+        assert row["flutter_speed"] == r.flutter_speed and row["flutter_mode"] == r.mode
+        assert row["divergence_speed"] == r.divergence_speed and row["n_points"] == len(r)
+
+
+def test_gust_row_equals_direct_gust(root):
+    g = flexair.Aircraft.from_file(root / "tests" / "fixtures" / "gust_loads.toml")
+    opts = {"gradients": [30.0], "duration": 2.0, "dt": 0.01, "amplitude_m_s": 5.0}
+    row = study.run(g, [{}], "gust", options=opts).to_dict("records")[0]
+    d = g.gust(threads=1, **opts)
+    assert row["error_type"] is None, row["error"]
+    assert row["nz_max"] == d["nz"]["max"] and row["n_cases"] == len(d["cases"])
+    for st, comps in d["stations"].items():
+        for comp, e in comps.items():
+            assert row[f"load.{st}.{comp}.max"] == e["max"]
+            assert row[f"load.{st}.{comp}.min"] == e["min"]

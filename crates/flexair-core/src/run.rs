@@ -620,6 +620,7 @@ pub fn prepare(a: &LoadedAircraft, job: &SimulationJob) -> Result<Prepared, Erro
             &l.path,
             &[(Path::new(&l.aircraft_file), "the aircraft file")],
         )?;
+        crate::log::check_signal_names(&l.path, &model)?;
     }
     let mut eval = Evaluator::new(Arc::clone(&model));
     eval.env = steady.clone();

@@ -2,15 +2,17 @@
 //! dicts); `tolerant=True` reads the complete part of a truncated log through the core's
 //! recovery (`flexair_core::log::recover_bytes`, in memory).
 //!
-//! Messages are JSON objects `{"t": ..., "<signal>": number | null, ...}` (nested objects
-//! give dotted signal names, so a log that writes groups as objects reads the same); numbers are
+//! Messages are JSON objects `{"t": ..., "<signal>": number | null, ...}`; nested objects
+//! give dotted signal names, so log format 2 (groups as nested objects, the `log_format`
+//! metadata entry) and format 1 (flat dotted keys, no entry) read the same, and a newer format
+//! is refused. Columns come in message order (format 2: grouped). Numbers are
 //! parsed with Rust's correctly rounded `f64` parser, so the arrays are bit-identical to what
 //! was simulated (the writer prints the shortest round-trip representation).
 
 use crate::convert::json_to_py;
 use crate::errors::{IntoPyResult, flexair_error, guard};
 use flexair_core::Error;
-use flexair_core::log::EVENTS_TOPIC;
+use flexair_core::log::{EVENTS_TOPIC, LOG_FORMAT};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -225,6 +227,26 @@ fn read(path: &PathBuf, tolerant: bool) -> Result<Result<Log, String>, Error> {
         && !h.library.starts_with("flexair")
     {
         return Err(not_flexair(format!("written by {:?}", h.library)));
+    }
+    // Log formats 1 (flat dotted keys) and 2 (groups as nested objects) read the same; a
+    // newer format is refused rather than misread.
+    if let Ok(Some(summary)) = mcap::Summary::read(data) {
+        for index in &summary.metadata_indexes {
+            let Ok(m) = mcap::read::metadata(data, index) else {
+                continue;
+            };
+            let Some(f) = m.metadata.get("log_format") else {
+                continue;
+            };
+            if f.parse::<u32>().map_or(true, |f| f > LOG_FORMAT) {
+                return Err(log_err(format!(
+                    "log format {f:?} (metadata record `{}`, written by flexair {}) is not one \
+                     this flexair reads (formats 1 to {LOG_FORMAT}); read it with a newer flexair",
+                    m.name,
+                    m.metadata.get("version").map_or("?", |v| v.as_str())
+                )));
+            }
+        }
     }
     let stream = mcap::MessageStream::new(data).map_err(damaged)?;
     let mut log = Log::default();

@@ -3,11 +3,14 @@
 //! ([`recover`]). The format is documented in docs/physics.md, section *Logs*.
 //!
 //! One channel per kind of signal: `/state`, `/outputs`, `/inputs`, `/loads`. Messages are
-//! JSON objects `{"t": time_s, "<signal>": value, ...}` (flat, named signals; non-finite values
-//! as `null`) on channels with a `jsonschema` schema naming every signal and its unit. Log time
+//! JSON objects `{"t": time_s, "<signal>": value, ...}` (non-finite values as `null`) in which
+//! dotted names are nested objects (`{"eta": {"wing_bend_1": value}}`, log format
+//! [`LOG_FORMAT`] = 2; format 1 wrote them as flat dotted keys), on channels with a `jsonschema`
+//! schema of the same nesting giving every signal's unit. The layout and the rule on colliding
+//! names are in [`check_signal_names`]. Log time
 //! and publish time are the simulation time in nanoseconds. The `/events` channel holds the
 //! events of the run (an error, an interruption, information). A metadata record
-//! `flexair.start`, written when the log is created, holds the version, solver, step and
+//! `flexair.start`, written when the log is created, holds the version, `log_format`, solver, step and
 //! command line; the `flexair` record written when the log is finished repeats them and adds the
 //! solver statistics and the `outcome` (`completed`, `error` or `interrupted`). The exact
 //! aircraft file is attached, so a log is self-describing and reproducible.
@@ -25,6 +28,7 @@
 //! killed process (or a log that could not be written) leaves `NAME.partial`.
 
 mod event;
+mod layout;
 mod recover;
 mod threaded;
 
@@ -46,6 +50,11 @@ pub const TOPICS: [&str; 4] = ["/state", "/outputs", "/inputs", "/loads"];
 
 /// The topic of run events.
 pub const EVENTS_TOPIC: &str = "/events";
+
+/// Version of the layout of the messages, the `log_format` entry of the metadata records: 2,
+/// groups of signals (dotted names) as nested objects. Logs without the entry are format 1,
+/// where every signal was a flat key (`"eta.wing_bend_1": value`); readers read both.
+pub const LOG_FORMAT: u32 = 2;
 
 /// Name of the metadata record written when a log is finished.
 pub const METADATA_NAME: &str = "flexair";
@@ -113,7 +122,8 @@ pub struct McapLogger {
     final_path: PathBuf,
     channels: [u16; 4],
     events_channel: u16,
-    prefixes: [Vec<Vec<u8>>; 4],
+    /// The message layout of each signal topic (format 2, nested groups).
+    layouts: [layout::Layout; 4],
     seq: u32,
     buf: Vec<u8>,
     metadata: BTreeMap<String, String>,
@@ -166,24 +176,33 @@ pub struct FinishedLog {
     pub chunks: u32,
 }
 
-fn schema_for(title: &str, signals: &Signals) -> Vec<u8> {
-    let mut props = serde_json::Map::new();
-    props.insert(
-        "t".into(),
-        serde_json::json!({"type": "number", "description": "simulation time (s)"}),
-    );
-    for s in &signals.signals {
-        props.insert(
-            s.name.clone(),
-            serde_json::json!({"type": ["number", "null"], "description": format!("unit: {}", s.unit)}),
+/// Check that the signals of every topic of `model` can be written as nested objects (log
+/// format 2): within a topic, no signal named like a group of others (`eta` next to `eta.x`),
+/// no name twice, no empty part between dots, no name beginning with the time key `t`. The
+/// error names the log `path`, the topic and both signals. [`McapLogger::create`] checks this
+/// before it creates the file.
+///
+/// Layout: a name is split at its dots into nested keys; the members of a group come in the
+/// order of their signals and the groups in the order of their first signal.
+pub fn check_signal_names(path: &Path, model: &Model) -> Result<(), Error> {
+    layouts(path, model).map(|_| ())
+}
+
+fn layouts(path: &Path, model: &Model) -> Result<[layout::Layout; 4], Error> {
+    let sets: [&Signals; 4] = [&model.states, &model.outputs, &model.inputs, &model.loads];
+    let mut out = Vec::with_capacity(4);
+    for (topic, set) in TOPICS.iter().zip(sets) {
+        out.push(
+            layout::Layout::new(topic, set).map_err(|message| Error::Log {
+                path: path.display().to_string(),
+                message,
+            })?,
         );
     }
-    serde_json::to_vec(&serde_json::json!({
-        "title": title,
-        "type": "object",
-        "properties": props,
-    }))
-    .unwrap_or_default()
+    out.try_into().map_err(|_| Error::Log {
+        path: path.display().to_string(),
+        message: "internal: four topics expected".into(),
+    })
 }
 
 /// The name a log is written under until it is finished: `NAME.partial` next to `NAME`.
@@ -221,6 +240,7 @@ impl McapLogger {
             path: p.clone(),
             message: e.to_string(),
         };
+        let layouts = layouts(path, model)?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| {
                 match dir.ancestors().find(|a| a.is_file()) {
@@ -248,27 +268,17 @@ impl McapLogger {
             .map_err(err)?;
         let sets: [&Signals; 4] = [&model.states, &model.outputs, &model.inputs, &model.loads];
         let mut channels = [0u16; 4];
-        let mut prefixes: [Vec<Vec<u8>>; 4] = Default::default();
         for (i, topic) in TOPICS.iter().enumerate() {
             let name = format!("flexair{}", topic.replace('/', "."));
+            let schema_bytes = serde_json::to_vec(&layouts[i].schema).unwrap_or_default();
             let schema = writer
-                .add_schema(&name, "jsonschema", &schema_for(&name, sets[i]))
+                .add_schema(&name, "jsonschema", &schema_bytes)
                 .map_err(err)?;
             let mut meta = BTreeMap::new();
             meta.insert("units".to_string(), sets[i].units().join(","));
             channels[i] = writer
                 .add_channel(schema, topic, "json", &meta)
                 .map_err(err)?;
-            prefixes[i] = sets[i]
-                .signals
-                .iter()
-                .map(|s| {
-                    let mut v = b",".to_vec();
-                    v.extend(serde_json::to_vec(&s.name).unwrap_or_default());
-                    v.push(b':');
-                    v
-                })
-                .collect();
         }
         let events_schema = writer
             .add_schema("flexair.events", "jsonschema", &event::schema())
@@ -292,6 +302,7 @@ impl McapLogger {
             .map_err(err)?;
         let mut metadata = info.metadata.clone();
         metadata.insert("version".into(), env!("CARGO_PKG_VERSION").into());
+        metadata.insert("log_format".into(), LOG_FORMAT.to_string());
         metadata.insert("aircraft".into(), model.name.clone());
         writer
             .write_metadata(&mcap::records::Metadata {
@@ -310,7 +321,7 @@ impl McapLogger {
             final_path: path.to_path_buf(),
             channels,
             events_channel,
-            prefixes,
+            layouts,
             seq: 0,
             buf: Vec::with_capacity(4096),
             metadata,
@@ -367,15 +378,17 @@ impl McapLogger {
         self.buf.clear();
         self.buf.extend_from_slice(b"{\"t\":");
         self.buf.extend_from_slice(fmt.format(t).as_bytes());
-        for (prefix, v) in self.prefixes[ch].iter().zip(values) {
+        let layout = &self.layouts[ch];
+        for (prefix, i) in &layout.parts {
             self.buf.extend_from_slice(prefix);
-            if v.is_finite() {
-                self.buf.extend_from_slice(fmt.format_finite(*v).as_bytes());
-            } else {
-                self.buf.extend_from_slice(b"null");
+            match values.get(*i) {
+                Some(v) if v.is_finite() => {
+                    self.buf.extend_from_slice(fmt.format_finite(*v).as_bytes())
+                }
+                _ => self.buf.extend_from_slice(b"null"),
             }
         }
-        self.buf.push(b'}');
+        self.buf.extend_from_slice(&layout.tail);
         self.write_message(self.channels[ch], ns)
     }
 

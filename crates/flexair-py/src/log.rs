@@ -238,7 +238,7 @@ fn read(path: &PathBuf, tolerant: bool) -> Result<Result<Log, String>, Error> {
             let Some(f) = m.metadata.get("log_format") else {
                 continue;
             };
-            if f.parse::<u32>().map_or(true, |f| f > LOG_FORMAT) {
+            if !f.parse::<u32>().is_ok_and(|f| f <= LOG_FORMAT) {
                 return Err(log_err(format!(
                     "log format {f:?} (metadata record `{}`, written by flexair {}) is not one \
                      this flexair reads (formats 1 to {LOG_FORMAT}); read it with a newer flexair",

@@ -18,6 +18,7 @@ pub mod integrate;
 pub mod linearize;
 pub mod log;
 pub mod model;
+pub mod nastran;
 pub mod ode;
 pub mod params;
 pub mod plot;

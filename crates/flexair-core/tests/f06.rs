@@ -2,8 +2,8 @@
 //! layout: an eigenvalue table with rigid and elastic modes over a page break, eigenvectors of
 //! a few grids over a page break, values compared exactly with the numbers written.
 
-use flexair_core::nastran::f06::parse_f06;
 use flexair_core::Error;
+use flexair_core::nastran::f06::parse_f06;
 
 const PAGE: &str = "1    FLEXAIR TEST WING                                            DECEMBER  18, 2026  MSC Nastran  1/ 1/26   PAGE     ";
 
@@ -62,7 +62,10 @@ fn eigenvalues_and_eigenvectors_over_page_breaks() {
         (e.extraction_order, e.eigenvalue, e.radians, e.cycles),
         (1, -2.345678E-06, 1.531561E-03, 2.437548E-04)
     );
-    assert_eq!((e.generalized_mass, e.generalized_stiffness), (1.0, -2.345678E-06));
+    assert_eq!(
+        (e.generalized_mass, e.generalized_stiffness),
+        (1.0, -2.345678E-06)
+    );
     let e = &m.eigenvalues[2];
     assert_eq!(
         (
@@ -81,7 +84,11 @@ fn eigenvalues_and_eigenvectors_over_page_breaks() {
     let v = m.eigenvector(2).unwrap();
     assert_eq!(v.eigenvalue, Some(3.947842E+03));
     let ids: Vec<u64> = v.grids.iter().map(|g| g.id).collect();
-    assert_eq!(ids, [1001, 1002, 1003], "the scalar point is skipped, the page continues");
+    assert_eq!(
+        ids,
+        [1001, 1002, 1003],
+        "the scalar point is skipped, the page continues"
+    );
     assert_eq!(v.grids[0].values, [0.0, 0.0, 1.0, 0.0, -2.5E-02, 0.0]);
     assert_eq!(
         v.grids[1].values,
@@ -107,7 +114,10 @@ fn malformed_rows_are_located() {
             "        3         3         1.579137E+04",
             "        3         3         1.5791x7E+04",
         )
-        .replace("          1002      G      1.234567E-03  -4.000000E-04 ", "          1002      G      1.234567E-03 ");
+        .replace(
+            "          1002      G      1.234567E-03  -4.000000E-04 ",
+            "          1002      G      1.234567E-03 ",
+        );
     let d = diagnostics(&text);
     assert_eq!(d.len(), 2, "{d:?}");
     assert!(
@@ -121,7 +131,15 @@ fn malformed_rows_are_located() {
     // A repeated mode (a second subcase) and a listing without the table.
     let twice = listing().replace("        3         3 ", "        2         3 ");
     let d = diagnostics(&twice);
-    assert!(d[0].contains("bad.f06:16:1: mode 2 is listed twice in the eigenvalue table (first at line 9)"), "{d:?}");
+    assert!(
+        d[0].contains(
+            "bad.f06:16:1: mode 2 is listed twice in the eigenvalue table (first at line 9)"
+        ),
+        "{d:?}"
+    );
     let d = diagnostics("1  NOTHING HERE\n");
-    assert!(d[0].contains("no `R E A L   E I G E N V A L U E S` table"), "{d:?}");
+    assert!(
+        d[0].contains("no `R E A L   E I G E N V A L U E S` table"),
+        "{d:?}"
+    );
 }

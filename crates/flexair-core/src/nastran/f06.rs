@@ -241,7 +241,13 @@ pub fn parse_f06(file: &str, text: &str) -> Result<F06Modes, Error> {
                     ));
                     continue;
                 };
-                let names = ["EIGENVALUE", "RADIANS", "CYCLES", "GENERALIZED MASS", "GENERALIZED STIFFNESS"];
+                let names = [
+                    "EIGENVALUE",
+                    "RADIANS",
+                    "CYCLES",
+                    "GENERALIZED MASS",
+                    "GENERALIZED STIFFNESS",
+                ];
                 let mut v = [0.0; 5];
                 let mut ok = true;
                 for (k, name) in names.iter().enumerate() {
@@ -328,7 +334,10 @@ pub fn parse_f06(file: &str, text: &str) -> Result<F06Modes, Error> {
                 if let Some(prev) = vec.grids.iter().find(|g| g.id == first) {
                     errors.push(err(
                         line_no,
-                        format!("eigenvector {mode}: grid {first} is listed twice (first at line {})", prev.line),
+                        format!(
+                            "eigenvector {mode}: grid {first} is listed twice (first at line {})",
+                            prev.line
+                        ),
                     ));
                     continue;
                 }

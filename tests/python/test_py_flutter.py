@@ -141,17 +141,23 @@ def test_fit_aero_equals_the_cli(flexair_bin, typical, tmp_path):
     ac = flexair.Aircraft.from_file(str(typical))
     out = tmp_path / "py_fitted.toml"
     r = ac.fit_aero(lags=4, out=out)
-    assert r["reports"] == j
+    # `fit-aero --json` reports the nodes under "nodes" (with the lag choice and the in-place
+    # edit beside them).
+    assert r["reports"] == j["nodes"]
     assert r["out"] == str(out) and out.read_text() == r["text"]
-    # The same fitted models as the CLI's file (apart from its header comment).
-    cli_text = out_cli.read_text()
-    assert cli_text.split("\n", 1)[1] == r["text"].split("\n", 1)[1]
     fitted = r["aircraft"]
     assert isinstance(fitted, flexair.Aircraft)
     assert fitted == flexair.Aircraft.from_file(str(out))
-    assert len(r["models"]) == len(j) and all(m for m in r["models"])
+    assert len(r["models"]) == len(j["nodes"]) and all(m for m in r["models"])
+    # The same fitted models as the CLI's file (which the CLI edits in place, keeping the
+    # input's text): identical state-space flutter results.
+    kw = dict(altitude=0.0, speeds="100:200:50", clamped=True)
+    cli_fitted = flexair.Aircraft.from_file(str(out_cli))
+    a, b = fitted.flutter(**kw).to_dict(), cli_fitted.flutter(**kw).to_dict()
+    a.pop("file"), b.pop("file")
+    assert a == b
     # Without `out` nothing is written; the aircraft's own file is protected.
-    assert ac.fit_aero(lags=4)["reports"] == j
+    assert ac.fit_aero(lags=4)["reports"] == j["nodes"]
     with pytest.raises(flexair.InputError):
         ac.fit_aero(out=tmp_path / "x.txt")
     with pytest.raises((flexair.InputError, flexair.FileError)):

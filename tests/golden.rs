@@ -46,6 +46,12 @@
 //!   blessing: the new file with its zones, masses, stations and gust columns removed gives a
 //!   linearization bit-identical to the new file's (the additions change no dynamics without a
 //!   gust), and against the old file differs by those 2.2e-10. No other model's numbers changed.
+//! - issue 13 (gust-family speed), blessed again for the right-hand-side counts of the explicit
+//!   solvers only: a step that follows an output sample reuses the derivatives evaluated with
+//!   the outputs as its first stage (the same function at the same arguments), so `euler`,
+//!   `heun` and `rk4` report 5 evaluations fewer in the 10 s runs sampled every 2 s (18
+//!   `stats.rhs` entries). Checked before blessing: those 18 were the only numbers of the
+//!   comparison that differed at all; every state, output and load stayed bit-identical.
 
 use flexair_core::LoadedAircraft;
 use flexair_core::dynamics::Evaluator;

@@ -189,6 +189,26 @@ impl Environment {
                 c_bn * f.at(t - tau, &(pos_n - vel_n * tau), &self.wind_n, scratch)
             }
         };
+        if zones.samples_indexed() && st.wind_samples.len() == zones.sample_x.len() {
+            // One sample per distinct x (the same arguments give the same numbers).
+            for (w, &x) in st.wind_samples.iter_mut().zip(&zones.sample_x) {
+                *w = sample(x, scratch);
+            }
+            for (z, &i) in zones.zone_sample.iter().enumerate() {
+                let w = st.wind_samples[i];
+                st.zone_gust_b[z] = Vector3::new(w.x, w.y + d[1 + 2 * z], w.z + d[2 + 2 * z]);
+            }
+            for (s, (&i, &z)) in zones
+                .sensor_sample
+                .iter()
+                .zip(&zones.sensor_zone)
+                .enumerate()
+            {
+                let w = st.wind_samples[i];
+                st.sensor_gust_b[s] = Vector3::new(0.0, w.y + d[1 + 2 * z], w.z + d[2 + 2 * z]);
+            }
+            return;
+        }
         for (z, zone) in zones.zones.iter().enumerate() {
             let w = sample(zone.position_b.x, scratch);
             st.zone_gust_b[z] = Vector3::new(w.x, w.y + d[1 + 2 * z], w.z + d[2 + 2 * z]);

@@ -66,6 +66,14 @@ pub struct Zones {
     pub sensor_x: Vec<f64>,
     /// For every sensor, the zone nearest in x (whose disturbance input it takes).
     pub sensor_zone: Vec<usize>,
+    /// The distinct body x of the zones and sensors ([`Zones::index_samples`]): the field is
+    /// sampled once per distinct x, because the penetration delay depends on x alone (a left
+    /// and right pair of zones sees the same sample).
+    pub sample_x: Vec<f64>,
+    /// For every zone, its entry of `sample_x`.
+    pub zone_sample: Vec<usize>,
+    /// For every sensor, its entry of `sample_x`.
+    pub sensor_sample: Vec<usize>,
 }
 
 impl Zones {
@@ -73,6 +81,29 @@ impl Zones {
     #[inline]
     pub fn any(&self) -> bool {
         !self.zones.is_empty()
+    }
+
+    /// Fill `sample_x`, `zone_sample` and `sensor_sample` from the zones' and sensors' x
+    /// (exact equality: equal x gives bit-identical samples).
+    pub fn index_samples(&mut self) {
+        let mut xs: Vec<f64> = Vec::new();
+        let mut index = |x: f64| match xs.iter().position(|v| v.to_bits() == x.to_bits()) {
+            Some(i) => i,
+            None => {
+                xs.push(x);
+                xs.len() - 1
+            }
+        };
+        self.zone_sample = self.zones.iter().map(|z| index(z.position_b.x)).collect();
+        self.sensor_sample = self.sensor_x.iter().map(|&x| index(x)).collect();
+        self.sample_x = xs;
+    }
+
+    /// Whether [`Zones::index_samples`] describes the current zones and sensors.
+    #[inline]
+    pub fn samples_indexed(&self) -> bool {
+        self.zone_sample.len() == self.zones.len()
+            && self.sensor_sample.len() == self.sensor_x.len()
     }
 
     /// Number of force entries (the zones, or the one implicit zone).

@@ -17,6 +17,10 @@
 
 use crate::components::structure::Point;
 use nalgebra::{Matrix3, Vector3};
+use std::sync::LazyLock;
+
+/// The instruction set of the running CPU (detected once).
+static SIMD: LazyLock<pulp::Arch> = LazyLock::new(pulp::Arch::new);
 
 /// Rotation matrix C_nb (body -> NED) of a quaternion (w, x, y, z), normalised: with
 /// s = 2 / |q|^2, C = I - s [y^2 + z^2, ...] is the matrix of q / |q| (no square root).
@@ -139,14 +143,35 @@ pub struct PointKinematics {
     pub points: Vec<PointState>,
     /// Points updated in every evaluation, with their need (position or rates).
     rhs: Vec<(usize, PointNeed)>,
-    /// Points updated only with the outputs.
+    /// Points updated with the outputs: first those that need rotations too (`n_full`), then
+    /// those that need only translations (the force summation's lumped masses, which have no
+    /// rotary inertia; their theta and theta' are not updated for the outputs).
     outputs: Vec<usize>,
+    /// How many of `outputs` need rotations.
+    n_full: usize,
+    /// The output points' translation shapes mode by mode: entry `k * 3 P + 3 j + c` is
+    /// component c of phi_k of output point j (P output points), so that each mode's
+    /// contribution to all points is one contiguous, vectorizable pass.
+    out_phi: Vec<f64>,
+    /// The same for the rotation shapes psi_k of the first `n_full` output points.
+    out_psi: Vec<f64>,
+    /// Scratch of the output update: d, d', d'', theta, theta' of the output points (5 x 3 P).
+    out_acc: Vec<f64>,
 }
 
 impl PointKinematics {
-    /// For `n` points with the needs `needs[i]` of the right-hand side; the points in
-    /// `output_points` are also updated (with rates and accelerations) for the outputs.
-    pub fn new(n: usize, needs: &[PointNeed], output_points: &[usize]) -> Self {
+    /// For the points `pts` with the needs `needs[i]` of the right-hand side; the points in
+    /// `output_points` are also updated (with rates, rotations and accelerations) for the
+    /// outputs, and those in `translation_points` (unless also in `output_points`) with
+    /// translations, their rates and accelerations only; from the shapes of `pts` as given
+    /// here.
+    pub fn new(
+        pts: &[Point],
+        needs: &[PointNeed],
+        output_points: &[usize],
+        translation_points: &[usize],
+    ) -> Self {
+        let n = pts.len();
         let rhs = (0..n)
             .filter(|&i| needs[i] != PointNeed::None)
             .map(|i| (i, needs[i]))
@@ -154,10 +179,38 @@ impl PointKinematics {
         let mut outputs = output_points.to_vec();
         outputs.sort_unstable();
         outputs.dedup();
+        let n_full = outputs.len();
+        let mut tr: Vec<usize> = translation_points
+            .iter()
+            .copied()
+            .filter(|i| outputs.binary_search(i).is_err())
+            .collect();
+        tr.sort_unstable();
+        tr.dedup();
+        outputs.extend(tr);
+        let m = 3 * outputs.len();
+        let mf = 3 * n_full;
+        let nk = outputs.first().map_or(0, |&i| pts[i].phi.len());
+        let mut out_phi = vec![0.0; nk * m];
+        let mut out_psi = vec![0.0; nk * mf];
+        for (j, &i) in outputs.iter().enumerate() {
+            for k in 0..nk {
+                for c in 0..3 {
+                    out_phi[k * m + 3 * j + c] = pts[i].phi[k][c];
+                    if j < n_full {
+                        out_psi[k * mf + 3 * j + c] = pts[i].psi[k][c];
+                    }
+                }
+            }
+        }
         Self {
             points: vec![PointState::default(); n],
             rhs,
             outputs,
+            n_full,
+            out_phi,
+            out_psi,
+            out_acc: vec![0.0; 3 * m + 2 * mf],
         }
     }
 
@@ -182,7 +235,10 @@ impl PointKinematics {
         }
     }
 
-    /// Update the output points (rates and accelerations) at (eta, eta', eta'').
+    /// Update the output points (rates and accelerations) at (eta, eta', eta''): the sums of
+    /// [`rates`] and d'' = sum_k phi_k eta''_k, formed mode by mode over all output points at
+    /// once (the same products added in the same order, so the same numbers as point by
+    /// point). `pts` gives the undeformed positions.
     pub fn update_outputs(
         &mut self,
         pts: &[Point],
@@ -190,15 +246,54 @@ impl PointKinematics {
         eta_dot: &[f64],
         eta_ddot: &[f64],
     ) {
-        for &i in &self.outputs {
-            let p = &pts[i];
-            let s = &mut self.points[i];
-            rates(p, eta, eta_dot, s);
-            let mut ddd = Vector3::zeros();
-            for k in 0..eta.len() {
-                ddd += p.phi[k] * eta_ddot[k];
+        let m = 3 * self.outputs.len();
+        let mf = 3 * self.n_full;
+        if m == 0 {
+            return;
+        }
+        self.out_acc.fill(0.0);
+        let (d, rest) = self.out_acc.split_at_mut(m);
+        let (dd, rest) = rest.split_at_mut(m);
+        let (ddd, rest) = rest.split_at_mut(m);
+        let (th, thd) = rest.split_at_mut(mf);
+        // (chunks of an empty psi block when no point needs rotations: one empty column per
+        // mode keeps the zip in step.)
+        let psi_cols = self
+            .out_psi
+            .chunks(mf.max(1))
+            .chain(std::iter::repeat(&[][..]));
+        let modes = self.out_phi.chunks_exact(m).zip(psi_cols);
+        // acc += shape * coefficient over one mode's contiguous column: plain loops, compiled
+        // for the widest vectors of the running CPU by pulp's dispatch (a multiply and an add
+        // per entry, never fused, so the numbers do not depend on the CPU).
+        #[inline(always)]
+        fn axpy(acc: &mut [f64], shape: &[f64], c: f64) {
+            for (a, &f) in acc.iter_mut().zip(shape) {
+                *a += f * c;
             }
-            s.d_ddot = ddd;
+        }
+        SIMD.dispatch(
+            #[inline(always)]
+            || {
+                for (k, (phi, psi)) in modes.enumerate() {
+                    axpy(d, phi, eta[k]);
+                    axpy(dd, phi, eta_dot[k]);
+                    axpy(ddd, phi, eta_ddot[k]);
+                    axpy(th, psi, eta[k]);
+                    axpy(thd, psi, eta_dot[k]);
+                }
+            },
+        );
+        for (j, &i) in self.outputs.iter().enumerate() {
+            let v = |a: &[f64]| Vector3::new(a[3 * j], a[3 * j + 1], a[3 * j + 2]);
+            let s = &mut self.points[i];
+            s.r = pts[i].position + v(d);
+            s.d_dot = v(dd);
+            s.d_ddot = v(ddd);
+            if j < self.n_full {
+                s.theta = v(th);
+                s.theta_dot = v(thd);
+            }
         }
     }
 }
@@ -321,6 +416,62 @@ mod tests {
     }
 
     #[test]
+    fn the_output_update_equals_the_point_by_point_sums_bit_for_bit() {
+        // Seven modes, six points: 0 and 3 with rotations (sensors), 1, 3 and 5 with
+        // translations only (lumped masses; 3 is in both and gets everything), 2 and 4 not
+        // updated for the outputs.
+        let mut seed = 5;
+        let v3 = |s: &mut u64| Vector3::new(lcg(s), lcg(s), lcg(s));
+        let nk = 7;
+        let pts: Vec<Point> = (0..6)
+            .map(|i| Point {
+                name: format!("p{i}"),
+                position: v3(&mut seed) * 10.0,
+                c_fix: Matrix3::identity(),
+                phi: (0..nk).map(|_| v3(&mut seed)).collect(),
+                psi: (0..nk).map(|_| v3(&mut seed)).collect(),
+            })
+            .collect();
+        let eta: Vec<f64> = (0..nk).map(|_| lcg(&mut seed)).collect();
+        let eta_dot: Vec<f64> = (0..nk).map(|_| lcg(&mut seed) * 3.0).collect();
+        let eta_ddot: Vec<f64> = (0..nk).map(|_| lcg(&mut seed) * 30.0).collect();
+        let needs = [PointNeed::None; 6];
+        let mut a = PointKinematics::new(&pts, &needs, &[3, 0], &[5, 1, 3]);
+        let marker = Vector3::new(7.0, 7.0, 7.0);
+        for s in &mut a.points {
+            s.theta = marker;
+            s.theta_dot = marker;
+            s.d_ddot = marker;
+        }
+        a.update_outputs(&pts, &eta, &eta_dot, &eta_ddot);
+        // The sums in mode order, written out here.
+        let sum = |shapes: &[Vector3<f64>], c: &[f64]| {
+            let mut acc = Vector3::zeros();
+            for (s, &ck) in shapes.iter().zip(c) {
+                acc += s * ck;
+            }
+            acc
+        };
+        for (i, p) in pts.iter().enumerate() {
+            let s = &a.points[i];
+            match i {
+                2 | 4 => assert_eq!((s.d_ddot, s.theta), (marker, marker), "point {i}"),
+                _ => {
+                    assert_eq!(s.r, p.position + sum(&p.phi, &eta), "point {i}");
+                    assert_eq!(s.d_dot, sum(&p.phi, &eta_dot), "point {i}");
+                    assert_eq!(s.d_ddot, sum(&p.phi, &eta_ddot), "point {i}");
+                    if i == 0 || i == 3 {
+                        assert_eq!(s.theta, sum(&p.psi, &eta), "point {i}");
+                        assert_eq!(s.theta_dot, sum(&p.psi, &eta_dot), "point {i}");
+                    } else {
+                        assert_eq!((s.theta, s.theta_dot), (marker, marker), "point {i}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn point_positions_and_rates_agree_between_the_two_updates() {
         // A point needed with rates and the same point updated for the outputs give the same
         // r and theta as the position-only update (one formula, three users).
@@ -333,7 +484,7 @@ mod tests {
         };
         let pts = [p.clone(), p];
         let (eta, eta_dot, eta_ddot) = ([0.3, -0.7], [1.5, 0.25], [-4.0, 2.0]);
-        let mut a = PointKinematics::new(2, &[PointNeed::Position, PointNeed::Rates], &[1]);
+        let mut a = PointKinematics::new(&pts, &[PointNeed::Position, PointNeed::Rates], &[1], &[]);
         a.update(&pts, &eta, &eta_dot);
         assert_eq!(a.points[0].r, a.points[1].r);
         assert_eq!(a.points[0].theta, a.points[1].theta);

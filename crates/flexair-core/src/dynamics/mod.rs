@@ -77,7 +77,7 @@ struct Work {
 
 /// The point-kinematics needs of the right-hand side (engines: position; fed-back sensors and
 /// registered components: rates) and the points the outputs read.
-fn point_needs(model: &Model) -> (Vec<PointNeed>, Vec<usize>) {
+fn point_needs(model: &Model) -> (Vec<PointNeed>, Vec<usize>, Vec<usize>) {
     let mut needs = vec![PointNeed::None; model.structure.points.len()];
     for e in &model.propulsion.engines {
         needs[e.point] = needs[e.point].max(PointNeed::Position);
@@ -95,8 +95,10 @@ fn point_needs(model: &Model) -> (Vec<PointNeed>, Vec<usize>) {
             outputs.push(p);
         }
     }
-    outputs.extend(model.stations.points(&model.propulsion.engines));
-    (needs, outputs)
+    // The force summation reads translations only (lumped masses have no rotary inertia; the
+    // engines' rotations come from the right-hand-side update).
+    let translations = model.stations.points(&model.propulsion.engines);
+    (needs, outputs, translations)
 }
 
 impl Evaluator {
@@ -104,7 +106,7 @@ impl Evaluator {
     pub fn new(model: Arc<Model>) -> Self {
         let nk = model.structure.modes.len();
         let ns = model.actuators.surfaces.len();
-        let (needs, output_points) = point_needs(&model);
+        let (needs, output_points, translation_points) = point_needs(&model);
         let st = EvalState {
             vars: vec![0.0; var::SURFACE0 + ns],
             eta: vec![0.0; nk],
@@ -116,10 +118,16 @@ impl Evaluator {
             thrust: vec![0.0; model.propulsion.engines.len()],
             thrust_ratio: vec![0.0; model.propulsion.engines.len()],
             u_eff: vec![0.0; model.n_inputs()],
-            points: PointKinematics::new(model.structure.points.len(), &needs, &output_points),
+            points: PointKinematics::new(
+                &model.structure.points,
+                &needs,
+                &output_points,
+                &translation_points,
+            ),
             zone_gust_b: vec![Vector3::zeros(); model.zones.n_forces()],
             zone_force_b: vec![Vector3::zeros(); model.zones.n_forces()],
             sensor_gust_b: vec![Vector3::zeros(); model.zones.sensor_x.len()],
+            wind_samples: vec![Vector3::zeros(); model.zones.sample_x.len()],
             ..Default::default()
         };
         let sources = 2 + model

@@ -92,4 +92,7 @@ pub struct EvalState {
     /// The local gust at every sensor (body axes, m/s), sampled at its own delay; empty
     /// without zones (the sensors see the CG's wind through the air data).
     pub sensor_gust_b: Vec<Vector3<f64>>,
+    /// The wind field (body axes, m/s) at each of the distinct sampling positions
+    /// `Zones::sample_x` (scratch of the zone and sensor sampling).
+    pub wind_samples: Vec<Vector3<f64>>,
 }

@@ -132,6 +132,42 @@ impl Integrator for ExplicitRk {
         u: &[f64],
         h: f64,
     ) -> Result<(), Error> {
+        self.advance_impl(sys, t, x, u, h, None)
+    }
+    fn advance_from(
+        &mut self,
+        sys: &mut dyn OdeSystem,
+        t: f64,
+        x: &mut [f64],
+        u: &[f64],
+        h: f64,
+        f0: &[f64],
+    ) -> Result<(), Error> {
+        self.advance_impl(sys, t, x, u, h, Some(f0))
+    }
+    fn stability_function(&self, z: (f64, f64)) -> Option<(f64, f64)> {
+        Some(self.tableau.stability_function(z))
+    }
+    fn stats(&self) -> SolverStats {
+        self.stats
+    }
+    fn reset(&mut self) {
+        self.stats = SolverStats::default();
+    }
+}
+
+impl ExplicitRk {
+    /// One step; with `f0` = f(t, x, u) given, the first stage (c_1 = 0, no a_1j: the
+    /// derivative at the step's start) is copied instead of evaluated.
+    fn advance_impl(
+        &mut self,
+        sys: &mut dyn OdeSystem,
+        t: f64,
+        x: &mut [f64],
+        u: &[f64],
+        h: f64,
+        f0: Option<&[f64]>,
+    ) -> Result<(), Error> {
         if !super::implicit::check_args(sys, t, x, u, h)? {
             return Ok(());
         }
@@ -141,6 +177,7 @@ impl Integrator for ExplicitRk {
         }
         let tab = self.tableau;
         let s = tab.stages;
+        let mut evals = s as u64;
         for i in 0..s {
             let (done, rest) = self.k.split_at_mut(i * n);
             let ki = &mut rest[..n];
@@ -166,8 +203,17 @@ impl Integrator for ExplicitRk {
                     }
                 }
             }
-            let xs = if first { &*x } else { &self.xs[..] };
-            sys.rhs(t + tab.c[i] * h, xs, u, ki);
+            match f0 {
+                Some(f0) if i == 0 && f0.len() == n => {
+                    debug_assert!(tab.c[0] == 0.0);
+                    ki.copy_from_slice(f0);
+                    evals -= 1;
+                }
+                _ => {
+                    let xs = if first { &*x } else { &self.xs[..] };
+                    sys.rhs(t + tab.c[i] * h, xs, u, ki);
+                }
+            }
         }
         // x += (h b_i) k_i for i = 0, 1, ... in that order, up to four stages per pass (the
         // same sums as one pass per stage), with the finiteness check of the result folded in.
@@ -211,7 +257,7 @@ impl Integrator for ExplicitRk {
             i += m;
         }
         self.stats.steps += 1;
-        self.stats.rhs_evals += s as u64;
+        self.stats.rhs_evals += evals;
         if bad {
             return Err(Error::NonFiniteState {
                 time: t + h,
@@ -220,14 +266,5 @@ impl Integrator for ExplicitRk {
             });
         }
         Ok(())
-    }
-    fn stability_function(&self, z: (f64, f64)) -> Option<(f64, f64)> {
-        Some(self.tableau.stability_function(z))
-    }
-    fn stats(&self) -> SolverStats {
-        self.stats
-    }
-    fn reset(&mut self) {
-        self.stats = SolverStats::default();
     }
 }

@@ -191,6 +191,23 @@ pub trait Integrator: Send + std::fmt::Debug {
         u: &[f64],
         h: f64,
     ) -> Result<(), Error>;
+    /// [`Integrator::advance`] when the caller already holds f0 = f(t, x, u) at the step's
+    /// start (the derivatives evaluated with the outputs of the sample at t): methods whose
+    /// first stage is f(t, x, u) (the explicit Runge-Kutta methods, c_1 = 0, a_1j = 0) use it
+    /// instead of evaluating it again, with bit-identical results and one right-hand-side
+    /// evaluation fewer. The default ignores `f0`.
+    fn advance_from(
+        &mut self,
+        sys: &mut dyn OdeSystem,
+        t: f64,
+        x: &mut [f64],
+        u: &[f64],
+        h: f64,
+        f0: &[f64],
+    ) -> Result<(), Error> {
+        let _ = f0;
+        self.advance(sys, t, x, u, h)
+    }
     /// The stability function R(z) at z = h lambda as (re, im): one step of the method on
     /// x' = lambda x gives x_{n+1} = R(h lambda) x_n, so a mode is stepped stably where
     /// |R(h lambda)| <= 1. None for methods whose stability region holds the whole left

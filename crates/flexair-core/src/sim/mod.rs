@@ -35,6 +35,10 @@ pub struct Simulator {
     y: Vec<f64>,
     loads: Vec<f64>,
     dx: Vec<f64>,
+    /// Whether `dx` holds f(t, x, u) at the current (t, x, u) from [`Simulator::evaluate_outputs`]
+    /// and the evaluator's results do not depend on its history (no residualized modes, whose
+    /// Newton solve starts from the last solution): then the next step's first stage reuses it.
+    dx_current: bool,
 }
 
 impl Simulator {
@@ -81,6 +85,7 @@ impl Simulator {
             y: vec![0.0; model.n_outputs()],
             loads: vec![0.0; model.loads.len()],
             dx: vec![0.0; n],
+            dx_current: false,
         })
     }
 
@@ -122,6 +127,7 @@ impl Simulator {
     }
     /// The evaluator (for environment changes).
     pub fn evaluator_mut(&mut self) -> &mut Evaluator {
+        self.dx_current = false;
         &mut self.eval
     }
 
@@ -138,6 +144,7 @@ impl Simulator {
             Some(&mut self.y),
             Some(&mut self.loads),
         );
+        self.dx_current = self.eval.model().structure.residualized.is_empty();
         Ok(())
     }
 
@@ -171,12 +178,30 @@ impl Simulator {
     /// the aircraft is to blame (module `diagnose`).
     pub fn step(&mut self, u: &[f64]) -> Result<(), Error> {
         self.check_inputs(u)?;
+        // The derivatives of the last output evaluation are the first stage when nothing
+        // changed since (bit-identical: the same function at the same arguments).
+        let reuse = std::mem::take(&mut self.dx_current)
+            && self
+                .u
+                .iter()
+                .zip(u)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
         self.u.copy_from_slice(u);
         self.x_prev.copy_from_slice(&self.x);
-        match self
-            .integrator
-            .advance(&mut self.eval, self.t, &mut self.x, &self.u, self.dt)
-        {
+        let advanced = if reuse {
+            self.integrator.advance_from(
+                &mut self.eval,
+                self.t,
+                &mut self.x,
+                &self.u,
+                self.dt,
+                &self.dx,
+            )
+        } else {
+            self.integrator
+                .advance(&mut self.eval, self.t, &mut self.x, &self.u, self.dt)
+        };
+        match advanced {
             Ok(()) => {}
             Err(Error::NonFiniteState { time, solver, .. }) => {
                 // Back to the last finite state, and a hint from the eigenvalues (module
@@ -237,6 +262,7 @@ impl Simulator {
         self.x.copy_from_slice(&self.x0);
         self.steps = 0;
         self.t = 0.0;
+        self.dx_current = false;
         self.integrator.reset();
         Ok(())
     }

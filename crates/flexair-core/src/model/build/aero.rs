@@ -178,6 +178,7 @@ pub(super) fn sensor_points(zones: &mut Zones, sensors: &Sensors, st: &Structure
         zones.sensor_x.push(x);
         zones.sensor_zone.push(nearest);
     }
+    zones.index_samples();
 }
 
 /// The disturbance inputs of `zones` with their roles (`components::zones`).

@@ -28,6 +28,7 @@ mod scenario;
 mod setflags;
 mod signals;
 mod simulate;
+mod study;
 mod trim;
 mod trimflags;
 mod turbulence;
@@ -73,6 +74,9 @@ enum Command {
     /// Continuous turbulence: A-bar, N0 and the CS 25.341(b) limit loads of every station from
     /// the linear model at a trim.
     Turbulence(turbulence::TurbulenceArgs),
+    /// Studies: one task (trim, linearize, flutter) over the cases of a study file, on every
+    /// core, one row per case in a Parquet or JSON Lines table (docs/studies.md).
+    Study(study::StudyArgs),
     /// MCAP log tools: `recover` a truncated or damaged log.
     Log(logcmd::LogArgs),
 }
@@ -106,6 +110,7 @@ fn main() -> ExitCode {
         Command::Flutter(args) => flutter::run(args),
         Command::Gust(args) => gust::run(args),
         Command::Turbulence(args) => turbulence::run(args),
+        Command::Study(args) => study::run(args),
         Command::Log(args) => logcmd::run(args),
     };
     finish(result)

@@ -556,7 +556,13 @@ def read_op4(path: PathLike) -> dict[str, Any]:
 
 # Studies (pure Python, typed in flexair/study.py; docs/python.md "Studies"):
 # flexair.study.run(aircraft, cases, task, executor=None, out=None, resume=False,
-# progress=False, options=None) -> pandas.DataFrame, flexair.study.read_results(path).
+# progress=False, options=None) -> pandas.DataFrame, flexair.study.read_results(path),
+# flexair.study.run_file(path, executor=None, out=None, resume=False, progress=False) (the study
+# files of `flexair study`, docs/studies.md), flexair.study.read_study(path).
 from . import study as study
+# Envelope pictures (pure Python, typed in flexair/plots.py; matplotlib needed when called):
+# flexair.plots.trim_map(df, x=None, by=None) and flexair.plots.flutter_boundary(df, by=None)
+# return matplotlib Figures.
+from . import plots as plots
 
 __all__: list[str]

@@ -9,6 +9,10 @@ result columns, then ``error_type`` and ``error`` (None on success). A failing c
 error and never stops the study. The table can be written to Parquet (pyarrow) or JSON Lines,
 and ``resume=True`` reruns only the cases missing (or failed) in an existing output.
 
+``run_file("study.toml", executor=None, ...)`` runs the study file of ``flexair study``
+(docs/studies.md) on any executor, a Dask cluster included; ``read_study`` returns what it
+runs (aircraft path, cases, task, options).
+
 This module is pure Python over the extension: the Rust calls release the GIL, so the default
 thread pool runs cases in parallel. Workers (threads of one process share them) keep the
 models they built in a module-level cache keyed by the SHA-256 of the pickled aircraft and the
@@ -34,7 +38,7 @@ from typing import Any, Callable, Mapping, Sequence
 from ._errors import InputError, TrimError
 from ._flexair import Aircraft
 
-__all__ = ["run", "read_results", "TASKS"]
+__all__ = ["run", "run_file", "read_study", "read_results", "TASKS"]
 
 _TRIM_KEYS = (
     "airspeed",
@@ -556,3 +560,75 @@ def run(
         if out is not None:
             _write(table, out)
     return table
+
+
+# ---------------------------------------------------------------------------------------------
+# Study files (the format of `flexair study STUDY.toml`, docs/studies.md).
+
+_STUDY_KEYS = ("aircraft", "task", "options", "grid", "cases")
+
+
+def read_study(path) -> dict[str, Any]:
+    """The study file at `path` as the arguments of `run`: a dict with ``aircraft`` (the
+    aircraft file, resolved against the study file's folder), ``task``, ``options`` and
+    ``cases`` (each ``[[cases]]`` entry combined with every ``[grid]`` point, the first grid
+    key varying slowest; the grid alone or the cases alone when only one is given), the cases
+    `flexair study` runs from the same file."""
+    import itertools
+
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        try:
+            import tomli as tomllib  # type: ignore[no-redef]
+        except ImportError as e:
+            raise ImportError("reading a study file needs Python >= 3.11 or the tomli package") from e
+    path = os.fspath(path)
+    with open(path, "rb") as f:
+        try:
+            doc = tomllib.load(f)
+        except tomllib.TOMLDecodeError as e:
+            raise InputError(f"{path}: TOML syntax error: {e}") from e
+    unknown = [k for k in doc if k not in _STUDY_KEYS]
+    if unknown:
+        raise InputError(f"{path}: {unknown[0]}: unknown key (expected {', '.join(_STUDY_KEYS)})")
+    for k in ("aircraft", "task"):
+        if not isinstance(doc.get(k), str) or not doc.get(k):
+            raise InputError(f"{path}: {k}: missing or not a string")
+    grid = doc.get("grid", {})
+    cases = doc.get("cases", [])
+    options = doc.get("options", {})
+    if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
+        raise InputError(f"{path}: grid: expected a table of non-empty arrays")
+    if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
+        raise InputError(f"{path}: cases: expected an array of tables ([[cases]])")
+    if not isinstance(options, dict):
+        raise InputError(f"{path}: options: expected a table of task keywords")
+    if "grid" not in doc and not cases:
+        raise InputError(f"{path}: no cases: give a [grid] and/or [[cases]]")
+    for i, c in enumerate(cases):
+        both = [k for k in c if k in grid]
+        if both:
+            raise InputError(f"{path}: cases[{i}].{both[0]}: also a [grid] key")
+    points = [dict(zip(grid, values)) for values in itertools.product(*grid.values())]
+    combined = [{**c, **g} for c in (cases or [{}]) for g in points]
+    aircraft = os.path.join(os.path.dirname(path), doc["aircraft"])
+    return {"aircraft": aircraft, "task": doc["task"], "options": options, "cases": combined}
+
+
+def run_file(path, executor=None, out=None, resume: bool = False, progress: bool = False):
+    """Run the study file at `path` (the format of `flexair study`, docs/studies.md) with
+    `run`: the same cases, task and options, on `executor` (local threads by default, any
+    `concurrent.futures.Executor` or a `dask.distributed.Client`). Returns the DataFrame that
+    `flexair study --out` writes (same columns, same values)."""
+    s = read_study(path)
+    return run(
+        s["aircraft"],
+        s["cases"],
+        s["task"],
+        executor=executor,
+        out=out,
+        resume=resume,
+        progress=progress,
+        options=s["options"],
+    )

@@ -127,7 +127,8 @@ def test_stdout_is_jsonl_and_linearize_parity(tmp_path, root, flexair_bin):
         tmp_path,
         root,
         "aircraft/transport_rigid.toml",
-        'task = "linearize"\n[grid]\nairspeed = [180.0, 240.0]\naltitude = [3000.0, 10000.0]\n',
+        # Keys not in alphabetical order: the columns and the product follow the file.
+        'task = "linearize"\n[grid]\naltitude = [3000.0, 10000.0]\nairspeed = [180.0, 240.0]\n',
     )
     r = cli(flexair_bin, "study", p, "--quiet")
     (tmp_path / "stdout.jsonl").write_text(r.stdout)
@@ -135,6 +136,8 @@ def test_stdout_is_jsonl_and_linearize_parity(tmp_path, root, flexair_bin):
     same_tables(tmp_path / "stdout.jsonl", tmp_path / "py.jsonl")
     rows = jsonl(tmp_path / "py.jsonl")
     assert len(rows) == 4 and all(dict(r)["n_states"] > 0 for r in rows)
+    assert [k for k, _ in rows[0][:3]] == ["case_id", "altitude", "airspeed"]
+    assert [dict(r)["airspeed"] for r in rows] == [180.0, 240.0, 180.0, 240.0]
 
 
 def test_flutter_study_cli_equals_python(tmp_path, root, flexair_bin):
@@ -175,7 +178,7 @@ def test_located_errors(tmp_path, root, flexair_bin):
     assert f"{p2}:6:1: cases[0].bogus: neither a parameter path of the aircraft nor a condition of task \"trim\"" in r.stderr, r.stderr
     assert f"{p2}:7:18: cases[0].mass.mass_kg: a parameter path takes a number" in r.stderr, r.stderr
     r = cli(flexair_bin, "study", p2, "--out", tmp_path / "x.csv", check=False)
-    assert r.returncode == 2 and "--out" in r.stderr
+    assert r.returncode == 1 and "--out" in r.stderr and ".parquet or .jsonl" in r.stderr
 
 
 def test_resume_runs_only_missing_rows(tmp_path, root, flexair_bin):

@@ -260,9 +260,15 @@ impl Diags {
     }
 }
 
-fn entries(n: &Node) -> Option<&[Entry]> {
+/// The entries of a table in file order (the located tree's maps are sorted by key; the
+/// order of the keys is that of the table's columns, as Python's `tomllib` keeps it).
+fn entries(n: &Node) -> Option<Vec<Entry>> {
     match &n.kind {
-        Kind::Map(e) => Some(e),
+        Kind::Map(e) => {
+            let mut e = e.clone();
+            e.sort_by_key(|x| (x.line, x.column));
+            Some(e)
+        }
         _ => None,
     }
 }
@@ -307,7 +313,7 @@ pub fn parse(file: &str, text: &str, base: &Path) -> Result<RawStudy, Error> {
     let mut grid = Vec::new();
     let mut cases = Vec::new();
     let mut seen_grid = false;
-    for e in entries(&root).unwrap_or(&[]) {
+    for e in &entries(&root).unwrap_or_default() {
         match e.key.as_str() {
             "aircraft" => match &e.value.kind {
                 Kind::Str(s) if !s.is_empty() => aircraft = Some(base.join(s)),
@@ -359,7 +365,7 @@ pub fn parse(file: &str, text: &str, base: &Path) -> Result<RawStudy, Error> {
                 seen_grid = true;
                 match entries(&e.value) {
                     Some(es) => {
-                        for x in es {
+                        for x in &es {
                             let path = format!("grid.{}", x.key);
                             match &x.value.kind {
                                 Kind::Seq(v) if !v.is_empty() => {
@@ -774,6 +780,19 @@ altitude = [0.0, 1000.0, 2000.0]
 "#,
         )
         .unwrap();
+        // Keys in file order, not sorted: the grid's first key varies slowest.
+        let t = spec("aircraft = \"a.toml\"\ntask = \"trim\"\n[grid]\nz_alt = 1\n")
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(t.contains("grid.z_alt"), "{t}");
+        let o = spec(
+            "aircraft = \"a.toml\"\ntask = \"trim\"\n[grid]\naltitude = [1.0, 2.0]\nairspeed = [3.0, 4.0]\n",
+        )
+        .unwrap();
+        let keys: Vec<&str> = o.cases[1].values.iter().map(|(k, _)| k.as_str()).collect();
+        assert_eq!(keys, ["altitude", "airspeed"]);
+        assert_eq!(o.cases[1].values[1].1, Cell::Float(4.0));
         assert_eq!(s.cases.len(), 12);
         let c5 = &s.cases[5];
         assert_eq!(
@@ -817,9 +836,11 @@ altitude = [0.0, 1000.0, 2000.0]
             "aircraft = \"a.toml\"\ntask = \"trim\"\n[[cases]]\n\"mass.mass_kg\" = \"heavy\"\nairspeed = [1]\n",
         ));
         assert!(
-            e.contains("s.toml:4:17: cases[0].mass.mass_kg: a parameter path takes a number"),
+            e.contains("s.toml:4:18: cases[0].mass.mass_kg: a parameter path takes a number"),
             "{e}"
         );
+        // In file order.
+        assert!(e.find("4:18").unwrap() < e.find("5:12").unwrap(), "{e}");
         assert!(
             e.contains("s.toml:5:12: cases[0].airspeed: expected a number, string or boolean"),
             "{e}"

@@ -51,11 +51,14 @@ pub fn error_type(e: &Error) -> &'static str {
     }
 }
 
+/// Built models by their sorted parameters (values as bits).
+type Built = HashMap<Vec<(String, u64)>, Arc<LoadedAircraft>>;
+
 /// Models with a case's parameters set, shared by the threads of a study (at most 64 kept).
 #[derive(Debug)]
 pub struct Models {
     base: Arc<LoadedAircraft>,
-    built: Mutex<HashMap<Vec<(String, u64)>, Arc<LoadedAircraft>>>,
+    built: Mutex<Built>,
 }
 
 impl Models {
@@ -90,7 +93,7 @@ impl Models {
         Ok(m)
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<Vec<(String, u64)>, Arc<LoadedAircraft>>> {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Built> {
         self.built.lock().unwrap_or_else(|p| p.into_inner())
     }
 }

@@ -156,6 +156,26 @@ def test_flutter_study_cli_equals_python(tmp_path, root, flexair_bin):
     assert df["error_type"].isna().all()
 
 
+def test_gust_study_cli_equals_python(tmp_path, root, flexair_bin):
+    p = write_study(
+        tmp_path,
+        root,
+        "tests/fixtures/gust_loads.toml",
+        'task = "gust"\n[options]\ngradients = [30.0, 90.0]\nduration = 1.0\ndt = 0.01\ndesign = "cs25"\n'
+        "cs25 = { z_mo_m = 12000.0, mlw_kg = 19000.0, mtow_kg = 21000.0, mzfw_kg = 18000.0 }\n"
+        '[grid]\n"mass.mass_kg" = [18000.0, 20000.0]\naltitude = [1000.0, 3000.0]\n',
+    )
+    for ext in ("jsonl", "parquet"):
+        cli(flexair_bin, "study", p, "--out", tmp_path / f"cli.{ext}", "--quiet")
+        study.run_file(p, out=tmp_path / f"py.{ext}")
+        same_tables(tmp_path / f"cli.{ext}", tmp_path / f"py.{ext}")
+    df = study.read_results(tmp_path / "cli.parquet")
+    assert df["error_type"].isna().all(), df["error"]
+    assert any(c.startswith("load.") for c in df.columns) and (df["n_cases"] == 4).all()
+    r = cli(flexair_bin, "study", p, "--plot", tmp_path / "g.svg", check=False)
+    assert r.returncode == 1 and "not gust studies" in r.stderr and not (tmp_path / "g.svg").exists()
+
+
 def test_located_errors(tmp_path, root, flexair_bin):
     p = write_study(
         tmp_path,

@@ -63,6 +63,10 @@ fn param_columns(t: &Table, n_inputs: usize) -> Vec<usize> {
 pub fn svg(t: &Table, task: Task, n_inputs: usize) -> Result<String, Error> {
     let col = |n: &str| t.columns.iter().position(|c| c == n);
     match task {
+        Task::Gust => Err(Error::invalid(
+            "--plot",
+            "draws trim maps (trim, linearize) and flutter boundaries (flutter), not gust studies",
+        )),
         Task::Trim | Task::Linearize => {
             let (xi, x_label) = [
                 ("airspeed", "true airspeed [m/s]"),

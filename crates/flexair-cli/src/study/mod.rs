@@ -68,6 +68,12 @@ pub fn run(a: StudyArgs) -> Result<(), Error> {
     )?;
     let param_paths: HashSet<String> = aircraft.params().into_iter().map(|p| p.path).collect();
     let study = raw.finish(&param_paths)?;
+    if a.plot.is_some() && study.task == spec::Task::Gust {
+        return Err(Error::invalid(
+            "--plot",
+            "draws trim maps (trim, linearize) and flutter boundaries (flutter), not gust studies",
+        ));
+    }
     let case_rows: Vec<Row> = study.cases.iter().map(|c| c.values.clone()).collect();
     let previous = match (&a.out, a.resume) {
         (Some(out), true) if out.exists() => previous(out, &study, &param_paths)?,
@@ -178,40 +184,11 @@ fn previous(
     study: &spec::StudySpec,
     param_paths: &HashSet<String>,
 ) -> Result<HashMap<usize, Row>, Error> {
-    let task_keys: &[&str] = match study.task {
-        spec::Task::Trim | spec::Task::Linearize => &[
-            "airspeed",
-            "altitude",
-            "gamma_deg",
-            "bank_deg",
-            "turn_rate_deg_s",
-            "load_factor",
-            "sideslip_deg",
-            "eas",
-            "mach",
-            "heading_deg",
-            "wind_n",
-            "environment",
-        ],
-        spec::Task::Flutter => &[
-            "altitude",
-            "speeds",
-            "mach",
-            "clamped",
-            "open_loop",
-            "method",
-            "gain_sweep",
-            "law",
-            "worst_case",
-            "tolerance",
-            "threads",
-            "eigensolver",
-            "strict",
-            "environment",
-            "wind_n",
-        ],
-    };
-    let is_input = |k: &str| param_paths.contains(k) || task_keys.contains(&k);
+    // The input columns: parameter paths and the task's conditions (and `environment`, a
+    // keyword of the Python route).
+    let task_keys = spec::condition_names(study.task);
+    let is_input =
+        |k: &str| param_paths.contains(k) || task_keys.contains(&k) || k == "environment";
     let mut keep = HashMap::new();
     for row in table::read(out)? {
         let get = |k: &str| row.iter().find(|(n, _)| n == k).map(|(_, v)| v);

@@ -3,7 +3,7 @@
 //!
 //! ```toml
 //! aircraft = "../aircraft/transport_rigid.toml"   # relative to the study file
-//! task = "trim"                                    # trim | linearize | flutter
+//! task = "trim"                                    # trim | linearize | flutter | gust
 //! [options]                                        # keywords common to every case
 //! outputs = ["alpha", "nz"]
 //! [grid]                                           # every combination, first key slowest
@@ -73,6 +73,8 @@ pub enum Task {
     Linearize,
     /// A flutter sweep.
     Flutter,
+    /// A discrete-gust family from a trim.
+    Gust,
 }
 
 impl Task {
@@ -82,6 +84,7 @@ impl Task {
             Task::Trim => "trim",
             Task::Linearize => "linearize",
             Task::Flutter => "flutter",
+            Task::Gust => "gust",
         }
     }
 }
@@ -99,6 +102,10 @@ enum Ty {
     Sweep,
     /// An array of strings.
     Strings,
+    /// An array of numbers.
+    Numbers,
+    /// The CS-25 aircraft data (a table).
+    Cs25,
 }
 
 const TRIM_KEYS: [(&str, Ty); 11] = [
@@ -132,11 +139,37 @@ const FLUTTER_KEYS: [(&str, Ty); 14] = [
     ("wind_n", Ty::Vec3),
 ];
 
+const GUST_KEYS: [(&str, Ty); 15] = [
+    ("airspeed", Ty::Number),
+    ("altitude", Ty::Number),
+    ("eas", Ty::Number),
+    ("mach", Ty::Number),
+    ("gradients", Ty::Numbers),
+    ("amplitude_m_s", Ty::Number),
+    ("design", Ty::Str),
+    ("cs25", Ty::Cs25),
+    ("lateral", Ty::Bool),
+    ("duration", Ty::Number),
+    ("dt", Ty::Number),
+    ("solver", Ty::Str),
+    ("start", Ty::Number),
+    ("threads", Ty::Int),
+    ("wind_n", Ty::Vec3),
+];
+
+/// The conditions task `task` takes, with their types (the keywords of `flexair.study.TASKS`
+/// except `environment`).
 fn keys(task: Task) -> &'static [(&'static str, Ty)] {
     match task {
         Task::Trim | Task::Linearize => &TRIM_KEYS,
         Task::Flutter => &FLUTTER_KEYS,
+        Task::Gust => &GUST_KEYS,
     }
+}
+
+/// The names of the conditions of `task` (for `--resume`: the input columns).
+pub fn condition_names(task: Task) -> Vec<&'static str> {
+    keys(task).iter().map(|(k, _)| *k).collect()
 }
 
 /// The conditions of one case (its own values over the options), typed.
@@ -156,6 +189,8 @@ pub struct Conditions {
     pub sweeps: Vec<(String, Vec<f64>)>,
     /// `worst_case` ranges.
     pub worst_case: Vec<String>,
+    /// `cs25` (gust).
+    pub cs25: Option<flexair_core::sim::scenario::Cs25Spec>,
 }
 
 impl Conditions {
@@ -331,18 +366,19 @@ pub fn parse(file: &str, text: &str, base: &Path) -> Result<RawStudy, Error> {
                     "trim" => task = Some(Task::Trim),
                     "linearize" => task = Some(Task::Linearize),
                     "flutter" => task = Some(Task::Flutter),
-                    "simulate" | "gust" => d.node(
+                    "gust" => task = Some(Task::Gust),
+                    "simulate" => d.node(
                         &e.value,
                         "task",
                         format!(
-                            "task \"{s}\" runs from Python only for now (flexair.study.run_file(\"{file}\")); `flexair study` runs \"trim\", \"linearize\" and \"flutter\""
+                            "task \"{s}\" runs from Python only for now (flexair.study.run_file(\"{file}\")); `flexair study` runs \"trim\", \"linearize\", \"flutter\" and \"gust\""
                         ),
                     ),
                     _ => d.node(
                         &e.value,
                         "task",
                         format!(
-                            "expected \"trim\", \"linearize\" or \"flutter\", found {s:?}"
+                            "expected \"trim\", \"linearize\", \"flutter\" or \"gust\", found {s:?}"
                         ),
                     ),
                 },
@@ -423,7 +459,7 @@ pub fn parse(file: &str, text: &str, base: &Path) -> Result<RawStudy, Error> {
             1,
             1,
             "task",
-            "missing: \"trim\", \"linearize\" or \"flutter\"",
+            "missing: \"trim\", \"linearize\", \"flutter\" or \"gust\"",
         );
     }
     if !seen_grid && cases.is_empty() && !d.list.iter().any(|x| x.path.starts_with("cases")) {
@@ -448,6 +484,24 @@ fn scalar(n: &Node) -> Option<Cell> {
         Kind::Str(s) => Cell::Str(s.clone()),
         _ => return None,
     })
+}
+
+/// A located value as JSON (for the typed structs of the core).
+fn json_of(n: &Node) -> serde_json::Value {
+    use serde_json::Value;
+    match &n.kind {
+        Kind::Null => Value::Null,
+        Kind::Bool(b) => Value::Bool(*b),
+        Kind::Int(i) => Value::from(*i),
+        Kind::Float(f) => serde_json::Number::from_f64(*f).map_or(Value::Null, Value::Number),
+        Kind::Str(s) => Value::String(s.clone()),
+        Kind::Seq(v) => Value::Array(v.iter().map(json_of).collect()),
+        Kind::Map(e) => Value::Object(
+            e.iter()
+                .map(|x| (x.key.clone(), json_of(&x.value)))
+                .collect(),
+        ),
+    }
 }
 
 fn number(n: &Node) -> Option<f64> {
@@ -477,7 +531,7 @@ impl RawStudy {
         let mut outputs = None;
         let mut base = Conditions::default();
         for o in &self.options {
-            if o.key == "outputs" && task != Task::Flutter {
+            if o.key == "outputs" && matches!(task, Task::Trim | Task::Linearize) {
                 match &o.value.kind {
                     Kind::Seq(v) if v.iter().all(|x| matches!(x.kind, Kind::Str(_))) => {
                         outputs = Some(
@@ -715,6 +769,46 @@ fn condition(
                 }
                 Ok(_) => d.node(v, &l.path, "expected finite numbers"),
                 Err(m) => d.node(v, &l.path, m),
+            }
+        }
+        Ty::Numbers => match &v.kind {
+            Kind::Seq(xs) if in_options => {
+                match xs.iter().map(number).collect::<Option<Vec<f64>>>() {
+                    Some(x) if x.iter().all(|v| v.is_finite()) => {
+                        c.sweeps.retain(|(n, _)| *n != k);
+                        c.sweeps.push((k.clone(), x));
+                    }
+                    _ => d.node(v, &l.path, "expected an array of finite numbers"),
+                }
+            }
+            _ if !in_options => d.node(
+                v,
+                &l.path,
+                format!("`{k}` belongs in [options] (a case's columns are scalars)"),
+            ),
+            _ => d.node(
+                v,
+                &l.path,
+                format!("expected an array of numbers, found {found}"),
+            ),
+        },
+        Ty::Cs25 => {
+            let r = match (&v.kind, in_options) {
+                (Kind::Map(_), true) => {
+                    serde_json::from_value(json_of(v)).map_err(|e| e.to_string())
+                }
+                (_, false) => {
+                    Err("`cs25` belongs in [options] (a case's columns are scalars)".into())
+                }
+                _ => Err(format!("expected a table, found {found}")),
+            };
+            match r {
+                Ok(x) => c.cs25 = Some(x),
+                Err(m) => d.node(
+                    v,
+                    &l.path,
+                    format!("expected a table with z_mo_m, mlw_kg, mtow_kg, mzfw_kg (and optionally vc_eas_m_s, vd_eas_m_s): {m}"),
+                ),
             }
         }
         Ty::Strings => match &v.kind {

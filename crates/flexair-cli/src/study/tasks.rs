@@ -105,6 +105,7 @@ pub fn run_case(models: &Models, spec: &StudySpec, case: &Case) -> Outcome {
         Task::Trim => trim_task(&ac, spec, case, &mut columns, false),
         Task::Linearize => trim_task(&ac, spec, case, &mut columns, true),
         Task::Flutter => flutter_task(&ac, case, &mut columns),
+        Task::Gust => gust_task(&ac, case, &mut columns),
     });
     match r {
         Ok(()) => Outcome {
@@ -314,6 +315,87 @@ fn flutter_task(ac: &LoadedAircraft, case: &Case, row: &mut Row) -> Result<(), E
     row.push(("divergence_speed".into(), cell("divergence_speed")));
     row.push(("n_onsets".into(), Cell::Int(len("instabilities"))));
     row.push(("n_points".into(), Cell::Int(len("sweep"))));
+    Ok(())
+}
+
+fn gust_task(ac: &LoadedAircraft, case: &Case, row: &mut Row) -> Result<(), Error> {
+    use flexair_core::gust_family::{self, FamilyDirection, GustAmplitude, GustFamily};
+    let c = &case.conditions;
+    let amplitude = match (c.string("design"), c.number("amplitude_m_s")) {
+        (Some("cs25"), None) => GustAmplitude::Cs25(c.cs25.clone().ok_or_else(|| {
+            Error::invalid(
+                "cs25",
+                "design=\"cs25\" needs cs25={\"z_mo_m\", \"mlw_kg\", \"mtow_kg\", \"mzfw_kg\"}",
+            )
+        })?),
+        (None, Some(u)) => GustAmplitude::Given(u),
+        (Some(d), None) => {
+            return Err(Error::invalid(
+                "design",
+                format!("expected \"cs25\", found {d:?}"),
+            ));
+        }
+        _ => {
+            return Err(Error::invalid(
+                "amplitude_m_s",
+                "give amplitude_m_s or design=\"cs25\" (with cs25={...}), not both",
+            ));
+        }
+    };
+    let mut fam = GustFamily::new(
+        c.sweep("gradients")
+            .map(<[f64]>::to_vec)
+            .unwrap_or_else(|| GustFamily::gradients(9.0, 107.0, 10)),
+        amplitude,
+    );
+    fam.direction = if c.flag("lateral").unwrap_or(false) {
+        FamilyDirection::Lateral
+    } else {
+        FamilyDirection::Vertical
+    };
+    fam.duration_s = c.number("duration").unwrap_or(10.0);
+    fam.dt_s = c.number("dt").unwrap_or(0.001);
+    fam.solver = c.string("solver").unwrap_or("rk4").to_string();
+    fam.start_s = c.number("start").unwrap_or(0.0);
+    // One thread per case: the study keeps every core busy (as flexair.study).
+    fam.threads = c.threads.unwrap_or(1);
+    let targets = TrimTargets {
+        airspeed: c.number("airspeed"),
+        eas: c.number("eas"),
+        mach: c.number("mach"),
+        altitude: c.number("altitude"),
+        ..TrimTargets::default()
+    };
+    let r = gust_family::trim_and_run(&ac.model, &environment(case), &targets, &fam)?;
+    let j = gust_family::to_json(&r);
+    let null = serde_json::Value::Null;
+    let nz = j.get("nz").unwrap_or(&null);
+    let n_cases = j
+        .get("cases")
+        .and_then(|v| v.as_array())
+        .map_or(0, Vec::len);
+    row.push(("n_cases".into(), Cell::Int(n_cases as i64)));
+    for (col, key) in [
+        ("nz_max", "max"),
+        ("nz_min", "min"),
+        ("nz_gradient_m_max", "gradient_m_max"),
+        ("nz_gradient_m_min", "gradient_m_min"),
+    ] {
+        row.push((col.into(), json_cell(nz.get(key).unwrap_or(&null))));
+    }
+    // Stations and components in sorted order (serde_json's map is sorted, as Python's sorted()).
+    if let Some(stations) = j.get("stations").and_then(|v| v.as_object()) {
+        for (st, comps) in stations {
+            for (comp, e) in comps.as_object().into_iter().flatten() {
+                for k in ["max", "min"] {
+                    row.push((
+                        format!("load.{st}.{comp}.{k}"),
+                        json_cell(e.get(k).unwrap_or(&null)),
+                    ));
+                }
+            }
+        }
+    }
     Ok(())
 }
 

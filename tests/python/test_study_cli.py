@@ -230,6 +230,41 @@ def test_resume_runs_only_missing_rows(tmp_path, root, flexair_bin):
         pd.testing.assert_frame_equal(study.read_results(o), before)
 
 
+def test_interrupt_writes_finished_rows_and_resume_completes(tmp_path, root, flexair_bin):
+    import signal
+    import time
+
+    speeds = ", ".join(str(150.0 + 0.25 * i) for i in range(400))
+    p = write_study(
+        tmp_path,
+        root,
+        "aircraft/transport_rigid.toml",
+        f'task = "trim"\n[grid]\nairspeed = [{speeds}]\naltitude = [3000.0]\n',
+    )
+    out = tmp_path / "i.parquet"
+    proc = subprocess.Popen(
+        [flexair_bin, "study", str(p), "--out", str(out), "--threads", "1", "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the study finished before the interrupt")
+    assert proc.returncode == 130, err
+    assert "interrupted after" in err and "--resume" in err
+    part = study.read_results(out)
+    assert 0 < len(part) < 400
+    assert list(part["case_id"]) == sorted(part["case_id"])
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["i.parquet", "study.toml"]
+    cli(flexair_bin, "study", p, "--out", out, "--resume", "--quiet")
+    full = study.read_results(out)
+    assert list(full["case_id"]) == list(range(400))
+    pd.testing.assert_frame_equal(full.iloc[: len(part)].reset_index(drop=True), part[full.columns])
+
+
 def test_run_file_on_executors(trim_tables):
     import concurrent.futures
 

@@ -15,8 +15,8 @@ import pytest
 
 from flexair import study
 
-pd = pytest.importorskip("pandas")
-pq = pytest.importorskip("pyarrow.parquet")
+import pandas as pd
+import pyarrow.parquet as pq
 
 SVG = "{http://www.w3.org/2000/svg}"
 
@@ -234,7 +234,8 @@ def test_interrupt_writes_finished_rows_and_resume_completes(tmp_path, root, fle
     import signal
     import time
 
-    speeds = ", ".join(str(150.0 + 0.25 * i) for i in range(400))
+    n = 800
+    speeds = ", ".join(str(150.0 + 0.1 * i) for i in range(n))
     p = write_study(
         tmp_path,
         root,
@@ -242,26 +243,30 @@ def test_interrupt_writes_finished_rows_and_resume_completes(tmp_path, root, fle
         f'task = "trim"\n[grid]\nairspeed = [{speeds}]\naltitude = [3000.0]\n',
     )
     out = tmp_path / "i.parquet"
-    proc = subprocess.Popen(
-        [flexair_bin, "study", str(p), "--out", str(out), "--threads", "1", "--quiet"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    time.sleep(1.5)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        pytest.skip("the study finished before the interrupt")
-    assert proc.returncode == 130, err
+    # Interrupt once some cases have finished: a later interrupt when none had (the file and the
+    # aircraft still loading: nothing is written).
+    for delay in (1.5, 3.0, 6.0):
+        proc = subprocess.Popen(
+            [flexair_bin, "study", str(p), "--out", str(out), "--threads", "1", "--quiet"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 130, err
+        if out.exists():
+            break
+    assert out.exists(), err
     assert "interrupted after" in err and "--resume" in err
     part = study.read_results(out)
-    assert 0 < len(part) < 400
+    assert 0 < len(part) < n
     assert list(part["case_id"]) == sorted(part["case_id"])
     assert sorted(f.name for f in tmp_path.iterdir()) == ["i.parquet", "study.toml"]
     cli(flexair_bin, "study", p, "--out", out, "--resume", "--quiet")
     full = study.read_results(out)
-    assert list(full["case_id"]) == list(range(400))
+    assert list(full["case_id"]) == list(range(n))
     pd.testing.assert_frame_equal(full.iloc[: len(part)].reset_index(drop=True), part[full.columns])
 
 
@@ -272,7 +277,8 @@ def test_run_file_on_executors(trim_tables):
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
         df = study.run_file(trim_tables["study"], executor=pool)
     pd.testing.assert_frame_equal(df, ref)
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=":0") as client:
         df = study.run_file(trim_tables["study"], executor=client)
     pd.testing.assert_frame_equal(df, ref)
@@ -348,7 +354,6 @@ def test_trim_map_svg(tmp_path, trim_tables, flexair_bin):
 
 
 def test_flutter_boundary_svg_and_matplotlib(tmp_path, root, flexair_bin):
-    pytest.importorskip("matplotlib")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -389,7 +394,6 @@ def test_flutter_boundary_svg_and_matplotlib(tmp_path, root, flexair_bin):
 
 
 def test_trim_map_matplotlib(trim_tables):
-    pytest.importorskip("matplotlib")
     import matplotlib
     import numpy as np
 

@@ -44,6 +44,8 @@ pub struct StudyArgs {
 }
 
 pub fn run(a: StudyArgs) -> Result<(), Error> {
+    // Installed first: a Ctrl-C while the file and the aircraft load stops the study too.
+    let stop = crate::signals::stop_flag();
     let raw = spec::read(&a.file)?;
     let protected = [
         (a.file.as_path(), "the study file"),
@@ -98,7 +100,6 @@ pub fn run(a: StudyArgs) -> Result<(), Error> {
         );
         b
     };
-    let stop = crate::signals::stop_flag();
     let next = AtomicUsize::new(0);
     let mut results: Vec<Option<Outcome>> = vec![None; study.cases.len()];
     std::thread::scope(|s| {
@@ -125,8 +126,11 @@ pub fn run(a: StudyArgs) -> Result<(), Error> {
     });
     bar.finish_and_clear();
     let t = table::build(&case_rows, &results, &previous);
+    let ran = results.iter().any(Option::is_some);
     match &a.out {
-        Some(out) => table::write(&t, out)?,
+        // Interrupted before any case finished: the output (if any) is left as it was.
+        Some(out) if ran || !stop.load(Ordering::Relaxed) => table::write(&t, out)?,
+        Some(_) => {}
         None if !stop.load(Ordering::Relaxed) => {
             use std::io::Write as _;
             std::io::stdout()

@@ -173,7 +173,26 @@ def test_gust_study_cli_equals_python(tmp_path, root, flexair_bin):
     assert df["error_type"].isna().all(), df["error"]
     assert any(c.startswith("load.") for c in df.columns) and (df["n_cases"] == 4).all()
     r = cli(flexair_bin, "study", p, "--plot", tmp_path / "g.svg", check=False)
-    assert r.returncode == 1 and "not gust studies" in r.stderr and not (tmp_path / "g.svg").exists()
+    assert r.returncode == 1 and "not gust or simulate studies" in r.stderr and not (tmp_path / "g.svg").exists()
+
+
+def test_simulate_study_cli_equals_python(tmp_path, root, flexair_bin):
+    p = write_study(
+        tmp_path,
+        root,
+        "aircraft/transport_rigid.toml",
+        'task = "simulate"\n[options]\nduration = 1.0\ndt = 0.01\nlog_every = 10\noutputs = ["alpha", "nz"]\n'
+        'inputs = ["elevator:doublet:start_s=0.2,duration_s=0.4,amplitude_deg=1",\n'
+        '  { input = "throttle", kind = "step", start_s = 0.5, amplitude = 0.05 }]\n'
+        "[grid]\nairspeed = [200.0, 240.0]\naltitude = [5000.0]\n",
+    )
+    for ext in ("jsonl", "parquet"):
+        cli(flexair_bin, "study", p, "--out", tmp_path / f"cli.{ext}", "--quiet")
+        study.run_file(p, out=tmp_path / f"py.{ext}")
+        same_tables(tmp_path / f"cli.{ext}", tmp_path / f"py.{ext}")
+    df = study.read_results(tmp_path / "cli.parquet")
+    assert df["error_type"].isna().all(), df["error"]
+    assert (df["steps"] == 100).all() and "final.output.alpha" in df.columns
 
 
 def test_located_errors(tmp_path, root, flexair_bin):

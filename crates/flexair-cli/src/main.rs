@@ -74,7 +74,7 @@ enum Command {
     /// Continuous turbulence: A-bar, N0 and the CS 25.341(b) limit loads of every station from
     /// the linear model at a trim.
     Turbulence(turbulence::TurbulenceArgs),
-    /// Studies: one task (trim, linearize, flutter, gust) over the cases of a study file, on every
+    /// Studies: one task (trim, linearize, flutter, gust, simulate) over the cases of a study file, on every
     /// core, one row per case in a Parquet or JSON Lines table (docs/studies.md).
     Study(study::StudyArgs),
     /// MCAP log tools: `recover` a truncated or damaged log.

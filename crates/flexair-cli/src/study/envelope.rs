@@ -63,9 +63,9 @@ fn param_columns(t: &Table, n_inputs: usize) -> Vec<usize> {
 pub fn svg(t: &Table, task: Task, n_inputs: usize) -> Result<String, Error> {
     let col = |n: &str| t.columns.iter().position(|c| c == n);
     match task {
-        Task::Gust => Err(Error::invalid(
+        Task::Gust | Task::Simulate => Err(Error::invalid(
             "--plot",
-            "draws trim maps (trim, linearize) and flutter boundaries (flutter), not gust studies",
+            "draws trim maps (trim, linearize) and flutter boundaries (flutter), not gust or simulate studies",
         )),
         Task::Trim | Task::Linearize => {
             let (xi, x_label) = [

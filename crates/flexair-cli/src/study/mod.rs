@@ -70,10 +70,10 @@ pub fn run(a: StudyArgs) -> Result<(), Error> {
     )?;
     let param_paths: HashSet<String> = aircraft.params().into_iter().map(|p| p.path).collect();
     let study = raw.finish(&param_paths)?;
-    if a.plot.is_some() && study.task == spec::Task::Gust {
+    if a.plot.is_some() && matches!(study.task, spec::Task::Gust | spec::Task::Simulate) {
         return Err(Error::invalid(
             "--plot",
-            "draws trim maps (trim, linearize) and flutter boundaries (flutter), not gust studies",
+            "draws trim maps (trim, linearize) and flutter boundaries (flutter), not gust or simulate studies",
         ));
     }
     let case_rows: Vec<Row> = study.cases.iter().map(|c| c.values.clone()).collect();

@@ -3,7 +3,7 @@
 //!
 //! ```toml
 //! aircraft = "../aircraft/transport_rigid.toml"   # relative to the study file
-//! task = "trim"                                    # trim | linearize | flutter | gust
+//! task = "trim"                                    # trim | linearize | flutter | gust | simulate
 //! [options]                                        # keywords common to every case
 //! outputs = ["alpha", "nz"]
 //! [grid]                                           # every combination, first key slowest
@@ -75,6 +75,8 @@ pub enum Task {
     Flutter,
     /// A discrete-gust family from a trim.
     Gust,
+    /// Trim, then simulate from the point.
+    Simulate,
 }
 
 impl Task {
@@ -85,6 +87,7 @@ impl Task {
             Task::Linearize => "linearize",
             Task::Flutter => "flutter",
             Task::Gust => "gust",
+            Task::Simulate => "simulate",
         }
     }
 }
@@ -106,6 +109,8 @@ enum Ty {
     Numbers,
     /// The CS-25 aircraft data (a table).
     Cs25,
+    /// Input signals: strings `INPUT:KIND:key=value,...` or tables (scenario format).
+    Inputs,
 }
 
 const TRIM_KEYS: [(&str, Ty); 11] = [
@@ -157,6 +162,28 @@ const GUST_KEYS: [(&str, Ty); 15] = [
     ("wind_n", Ty::Vec3),
 ];
 
+const SIM_KEYS: [(&str, Ty); 19] = [
+    ("airspeed", Ty::Number),
+    ("altitude", Ty::Number),
+    ("gamma_deg", Ty::Number),
+    ("bank_deg", Ty::Number),
+    ("turn_rate_deg_s", Ty::Number),
+    ("load_factor", Ty::Number),
+    ("sideslip_deg", Ty::Number),
+    ("eas", Ty::Number),
+    ("mach", Ty::Number),
+    ("heading_deg", Ty::Number),
+    ("wind_n", Ty::Vec3),
+    ("duration", Ty::Number),
+    ("dt", Ty::Number),
+    ("solver", Ty::Str),
+    ("inputs", Ty::Inputs),
+    ("log_every", Ty::Int),
+    ("rtol", Ty::Number),
+    ("atol", Ty::Number),
+    ("force", Ty::Bool),
+];
+
 /// The conditions task `task` takes, with their types (the keywords of `flexair.study.TASKS`
 /// except `environment`).
 fn keys(task: Task) -> &'static [(&'static str, Ty)] {
@@ -164,6 +191,7 @@ fn keys(task: Task) -> &'static [(&'static str, Ty)] {
         Task::Trim | Task::Linearize => &TRIM_KEYS,
         Task::Flutter => &FLUTTER_KEYS,
         Task::Gust => &GUST_KEYS,
+        Task::Simulate => &SIM_KEYS,
     }
 }
 
@@ -181,8 +209,8 @@ pub struct Conditions {
     pub bools: Vec<(String, bool)>,
     /// Strings by key.
     pub strings: Vec<(String, String)>,
-    /// `threads`.
-    pub threads: Option<usize>,
+    /// Non-negative integers by key (`threads`, `log_every`).
+    pub ints: Vec<(String, usize)>,
     /// `wind_n` (m/s).
     pub wind_n: Option<[f64; 3]>,
     /// Sweeps by key (`speeds`, `mach`, `gain_sweep` of flutter), as numbers.
@@ -191,6 +219,8 @@ pub struct Conditions {
     pub worst_case: Vec<String>,
     /// `cs25` (gust).
     pub cs25: Option<flexair_core::sim::scenario::Cs25Spec>,
+    /// `inputs` (simulate).
+    pub inputs: Vec<flexair_core::sim::InputSignalSpec>,
 }
 
 impl Conditions {
@@ -208,6 +238,10 @@ impl Conditions {
             .iter()
             .find(|(n, _)| n == k)
             .map(|(_, v)| v.as_str())
+    }
+    /// An integer condition.
+    pub fn int(&self, k: &str) -> Option<usize> {
+        self.ints.iter().find(|(n, _)| n == k).map(|(_, v)| *v)
     }
     /// A sweep condition.
     pub fn sweep(&self, k: &str) -> Option<&[f64]> {
@@ -367,18 +401,12 @@ pub fn parse(file: &str, text: &str, base: &Path) -> Result<RawStudy, Error> {
                     "linearize" => task = Some(Task::Linearize),
                     "flutter" => task = Some(Task::Flutter),
                     "gust" => task = Some(Task::Gust),
-                    "simulate" => d.node(
-                        &e.value,
-                        "task",
-                        format!(
-                            "task \"{s}\" runs from Python only for now (flexair.study.run_file(\"{file}\")); `flexair study` runs \"trim\", \"linearize\", \"flutter\" and \"gust\""
-                        ),
-                    ),
+                    "simulate" => task = Some(Task::Simulate),
                     _ => d.node(
                         &e.value,
                         "task",
                         format!(
-                            "expected \"trim\", \"linearize\", \"flutter\" or \"gust\", found {s:?}"
+                            "expected \"trim\", \"linearize\", \"flutter\", \"gust\" or \"simulate\", found {s:?}"
                         ),
                     ),
                 },
@@ -459,7 +487,7 @@ pub fn parse(file: &str, text: &str, base: &Path) -> Result<RawStudy, Error> {
             1,
             1,
             "task",
-            "missing: \"trim\", \"linearize\", \"flutter\" or \"gust\"",
+            "missing: \"trim\", \"linearize\", \"flutter\", \"gust\" or \"simulate\"",
         );
     }
     if !seen_grid && cases.is_empty() && !d.list.iter().any(|x| x.path.starts_with("cases")) {
@@ -531,7 +559,7 @@ impl RawStudy {
         let mut outputs = None;
         let mut base = Conditions::default();
         for o in &self.options {
-            if o.key == "outputs" && matches!(task, Task::Trim | Task::Linearize) {
+            if o.key == "outputs" && matches!(task, Task::Trim | Task::Linearize | Task::Simulate) {
                 match &o.value.kind {
                     Kind::Seq(v) if v.iter().all(|x| matches!(x.kind, Kind::Str(_))) => {
                         outputs = Some(
@@ -719,7 +747,10 @@ fn condition(
             _ => d.node(v, &l.path, format!("expected a string, found {found}")),
         },
         Ty::Int => match v.kind {
-            Kind::Int(i) if i >= 0 => c.threads = Some(i as usize),
+            Kind::Int(i) if i >= 0 => {
+                c.ints.retain(|(n, _)| *n != k);
+                c.ints.push((k.clone(), i as usize));
+            }
             _ => d.node(
                 v,
                 &l.path,
@@ -809,6 +840,50 @@ fn condition(
                     &l.path,
                     format!("expected a table with z_mo_m, mlw_kg, mtow_kg, mzfw_kg (and optionally vc_eas_m_s, vd_eas_m_s): {m}"),
                 ),
+            }
+        }
+        Ty::Inputs => {
+            use flexair_core::sim::schedule::{parse_cli_signal, spec_from_value};
+            let Kind::Seq(items) = &v.kind else {
+                d.node(
+                    v,
+                    &l.path,
+                    if in_options {
+                        format!("expected an array of input signals, found {found}")
+                    } else {
+                        "`inputs` belongs in [options] (a case's columns are scalars)".to_string()
+                    },
+                );
+                return;
+            };
+            let mut list = Vec::new();
+            for (i, it) in items.iter().enumerate() {
+                let at = format!("{}[{i}]", l.path);
+                let r = match &it.kind {
+                    Kind::Str(s) => parse_cli_signal(s),
+                    Kind::Map(_) => spec_from_value(json_of(it), &at),
+                    _ => {
+                        d.node(
+                            it,
+                            &at,
+                            "expected a string INPUT:KIND[:key=value,...] or a table (input, kind, start_s, ...)",
+                        );
+                        continue;
+                    }
+                };
+                match r {
+                    Ok(x) => list.push(x),
+                    Err(e) => d.node(it, &at, e.to_string()),
+                }
+            }
+            if in_options {
+                c.inputs = list;
+            } else {
+                d.node(
+                    v,
+                    &l.path,
+                    "`inputs` belongs in [options] (a case's columns are scalars)",
+                );
             }
         }
         Ty::Strings => match &v.kind {

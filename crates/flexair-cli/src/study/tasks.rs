@@ -106,6 +106,7 @@ pub fn run_case(models: &Models, spec: &StudySpec, case: &Case) -> Outcome {
         Task::Linearize => trim_task(&ac, spec, case, &mut columns, true),
         Task::Flutter => flutter_task(&ac, case, &mut columns),
         Task::Gust => gust_task(&ac, case, &mut columns),
+        Task::Simulate => simulate_task(&ac, spec, case, &mut columns),
     });
     match r {
         Ok(()) => Outcome {
@@ -114,7 +115,8 @@ pub fn run_case(models: &Models, spec: &StudySpec, case: &Case) -> Outcome {
         },
         Err(e) => {
             let mut columns = Row::new();
-            if let (Error::Trim(f), Task::Trim | Task::Linearize) = (&e, spec.task) {
+            if let (Error::Trim(f), Task::Trim | Task::Linearize | Task::Simulate) = (&e, spec.task)
+            {
                 columns.push(("converged".into(), Cell::Bool(false)));
                 columns.push(("iterations".into(), Cell::Int(f.iterations as i64)));
                 columns.push(("residual_norm".into(), Cell::float(f.residual_norm)));
@@ -176,42 +178,7 @@ fn trim_task(
     for (s, v) in m.inputs.signals.iter().zip(&op.u) {
         row.push((format!("input.{}", s.name), Cell::float(*v)));
     }
-    let value = |n: &str| {
-        m.outputs
-            .signals
-            .iter()
-            .position(|s| s.name == n)
-            .map(|i| op.y[i])
-    };
-    match &spec.outputs {
-        None => {
-            for n in DEFAULT_OUTPUTS {
-                if let Some(v) = value(n) {
-                    row.push((format!("output.{n}"), Cell::float(v)));
-                }
-            }
-        }
-        Some(names) => {
-            for n in names {
-                match value(n) {
-                    Some(v) => row.push((format!("output.{n}"), Cell::float(v))),
-                    None => {
-                        let have: Vec<&str> = m
-                            .outputs
-                            .signals
-                            .iter()
-                            .take(8)
-                            .map(|s| s.name.as_str())
-                            .collect();
-                        return Err(Error::invalid(
-                            "options.outputs",
-                            format!("unknown output {n:?} (the aircraft has {have:?}...)"),
-                        ));
-                    }
-                }
-            }
-        }
-    }
+    row.extend(outputs(m, &op.y, spec.outputs.as_deref())?);
     if !lin {
         return Ok(());
     }
@@ -245,6 +212,102 @@ fn trim_task(
             format!("mode.{}.damping_ratio", x.mode),
             Cell::float(x.damping_ratio),
         ));
+    }
+    Ok(())
+}
+
+/// The `output.NAME` columns of the outputs `y`: `wanted`, or those of [`DEFAULT_OUTPUTS`] the
+/// aircraft has.
+fn outputs(
+    m: &flexair_core::model::Model,
+    y: &[f64],
+    wanted: Option<&[String]>,
+) -> Result<Row, Error> {
+    let mut row = Row::new();
+    let value = |n: &str| {
+        m.outputs
+            .signals
+            .iter()
+            .position(|s| s.name == n)
+            .map(|i| y[i])
+    };
+    match wanted {
+        None => {
+            for n in DEFAULT_OUTPUTS {
+                if let Some(v) = value(n) {
+                    row.push((format!("output.{n}"), Cell::float(v)));
+                }
+            }
+        }
+        Some(names) => {
+            for n in names {
+                match value(n) {
+                    Some(v) => row.push((format!("output.{n}"), Cell::float(v))),
+                    None => {
+                        let have: Vec<&str> = m
+                            .outputs
+                            .signals
+                            .iter()
+                            .take(8)
+                            .map(|s| s.name.as_str())
+                            .collect();
+                        return Err(Error::invalid(
+                            "options.outputs",
+                            format!("unknown output {n:?} (the aircraft has {have:?}...)"),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    Ok(row)
+}
+
+fn simulate_task(
+    ac: &LoadedAircraft,
+    spec: &StudySpec,
+    case: &Case,
+    row: &mut Row,
+) -> Result<(), Error> {
+    use flexair_core::run::{SimulationJob, Start};
+    let c = &case.conditions;
+    let op = trim_point(ac, case)?;
+    let job = SimulationJob {
+        scenario: flexair_core::sim::scenario::ScenarioSpec {
+            environment: environment(case),
+            ..Default::default()
+        },
+        duration: Some(c.number("duration").unwrap_or(10.0)),
+        dt: Some(c.number("dt").unwrap_or(0.001)),
+        solver: Some(c.string("solver").unwrap_or("rk4").to_string()),
+        rtol: c.number("rtol"),
+        atol: c.number("atol"),
+        log_every: Some(c.int("log_every").unwrap_or(1)),
+        inputs: c.inputs.clone(),
+        start: Start::State {
+            x: op.x.clone(),
+            u: Some(op.u.clone()),
+        },
+        log: None,
+        force: c.flag("force").unwrap_or(false),
+        in_memory: true,
+        ..Default::default()
+    };
+    let prepared = flexair_core::run::prepare(ac, &job)?;
+    let mut last_y: Vec<f64> = Vec::new();
+    let mut observe = |s: &flexair_core::sim::Sample| -> Result<(), Error> {
+        last_y.clear();
+        last_y.extend_from_slice(s.y);
+        Ok(())
+    };
+    let outcome = prepared.execute::<Error>(None, &mut observe, None)?;
+    let sm = &outcome.summary;
+    row.push(("steps".into(), Cell::Int(sm.steps as i64)));
+    row.push(("final_time".into(), Cell::float(sm.final_time)));
+    row.push(("nz_min".into(), Cell::float(sm.nz_min)));
+    row.push(("nz_max".into(), Cell::float(sm.nz_max)));
+    for (k, v) in outputs(&ac.model, &last_y, spec.outputs.as_deref())? {
+        row.push((format!("final.{k}"), v));
     }
     Ok(())
 }
@@ -290,7 +353,7 @@ fn flutter_task(ac: &LoadedAircraft, case: &Case, row: &mut Row) -> Result<(), E
             clamped: c.flag("clamped").unwrap_or(false),
             tolerance: c.number("tolerance").unwrap_or(DEFAULT_TOLERANCE),
             // One thread per case: the study keeps every core busy (as flexair.study).
-            threads: c.threads.unwrap_or(1),
+            threads: c.int("threads").unwrap_or(1),
             eigensolver: c.string("eigensolver").unwrap_or("auto").parse()?,
             strict: c.flag("strict").unwrap_or(false),
             environment: flexair_core::run::steady_environment(&environment(case))?,
@@ -358,7 +421,7 @@ fn gust_task(ac: &LoadedAircraft, case: &Case, row: &mut Row) -> Result<(), Erro
     fam.solver = c.string("solver").unwrap_or("rk4").to_string();
     fam.start_s = c.number("start").unwrap_or(0.0);
     // One thread per case: the study keeps every core busy (as flexair.study).
-    fam.threads = c.threads.unwrap_or(1);
+    fam.threads = c.int("threads").unwrap_or(1);
     let targets = TrimTargets {
         airspeed: c.number("airspeed"),
         eas: c.number("eas"),

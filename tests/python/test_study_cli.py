@@ -434,3 +434,30 @@ def test_trim_map_matplotlib(trim_tables):
             assert list(line.get_xdata()) == [r["airspeed"] for r in rows]
             assert list(line.get_ydata()) == list(np.degrees(ys) if deg else ys)
     matplotlib.pyplot.close(fig)
+
+
+def test_read_study_cases_and_errors(tmp_path, root):
+    import flexair
+
+    p = write_study(
+        tmp_path,
+        root,
+        "aircraft/transport_rigid.toml",
+        'task = "trim"\n[options]\ngamma_deg = 1.0\n[grid]\naltitude = [0.0, 1000.0]\nairspeed = [200.0, 210.0, 220.0]\n'
+        '[[cases]]\n"mass.mass_kg" = 1.5e5\n',
+    )
+    s = study.read_study(p)
+    assert s["task"] == "trim" and s["options"] == {"gamma_deg": 1.0}
+    assert os.path.samefile(s["aircraft"], root / "aircraft" / "transport_rigid.toml")
+    assert s["cases"] == [
+        {"mass.mass_kg": 1.5e5, "altitude": h, "airspeed": v} for h in (0.0, 1000.0) for v in (200.0, 210.0, 220.0)
+    ]
+    for body, message in [
+        ('task = "trim"\nbogus = 1\n[grid]\naltitude = [0.0]\n', "bogus: unknown key"),
+        ('task = "trim"\n', "no cases"),
+        ('task = "trim"\n[grid]\naltitude = 3\n', "grid: expected a table of non-empty arrays"),
+        ('task = "trim"\n[grid]\naltitude = [1.0]\n[[cases]]\naltitude = 2.0\n', "cases[0].altitude: also a [grid] key"),
+    ]:
+        bad = write_study(tmp_path, root, "aircraft/transport_rigid.toml", body, name="bad.toml")
+        with pytest.raises(flexair.InputError, match=message.replace("[", r"\[").replace("]", r"\]")):
+            study.read_study(bad)

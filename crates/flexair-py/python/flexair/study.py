@@ -288,8 +288,36 @@ def _run_case(blob, base_hash, task, conditions, params, options):
         return cols, type(e).__name__, str(e)
 
 
+def _run_batch(blob, base_hash, task, items, options):
+    """Several cases in one Dask task: [(columns, error_type, error), ...] in the order of
+    `items` ((conditions, params) pairs). Never raises an Exception."""
+    return [_run_case(blob, base_hash, task, c, p, options) for c, p in items]
+
+
 # ---------------------------------------------------------------------------------------------
 # Client side.
+
+# Cases per Dask task: None chooses it from the study size and the cluster's threads
+# (_dask_batch); 1 submits one task per case.
+_DASK_BATCH: int | None = None
+# Auto batches: about this many tasks per worker thread (load balance, progress), and at most
+# _DASK_BATCH_MAX cases per task.
+_DASK_TASKS_PER_THREAD = 8
+_DASK_BATCH_MAX = 64
+
+
+def _dask_batch(client, n: int) -> int:
+    """Cases per Dask task. A Dask task costs about a millisecond of scheduler, client and
+    worker time (serialisation, messages, bookkeeping), more than a cheap case (a trim is
+    ~0.2 ms): cases are sent in batches so that each thread still gets about
+    _DASK_TASKS_PER_THREAD tasks."""
+    if _DASK_BATCH is not None:
+        return max(1, int(_DASK_BATCH))
+    try:
+        threads = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
+    except Exception:  # noqa: BLE001 (an executor look-alike without scheduler_info)
+        threads = 1
+    return max(1, min(_DASK_BATCH_MAX, n // (max(threads, 1) * _DASK_TASKS_PER_THREAD)))
 
 
 def _is_dask(executor) -> bool:
@@ -526,16 +554,19 @@ def run(
         if todo and _is_dask(executor):
             client = executor
             [blob_f] = client.scatter([blob], broadcast=True)
+            size = _dask_batch(client, len(todo))
+            batches = [todo[j : j + size] for j in range(0, len(todo), size)]
             futures = [
-                client.submit(_run_case, blob_f, base_hash, task, split[i][0], split[i][1], options, pure=False)
-                for i in todo
+                client.submit(_run_batch, blob_f, base_hash, task, [split[i] for i in b], options, pure=False)
+                for b in batches
             ]
             if progress:
                 from distributed import progress as dask_progress
 
                 dask_progress(futures)
-            for i, r in zip(todo, client.gather(futures)):
-                results[i] = tuple(r)
+            for b, rs in zip(batches, client.gather(futures)):
+                for i, r in zip(b, rs):
+                    results[i] = tuple(r)
         elif todo:
             own = executor is None
             pool = concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 1) if own else executor

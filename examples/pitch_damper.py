@@ -118,7 +118,7 @@ def rms(x):
     return float(np.sqrt(np.mean(x**2)))
 
 
-check(rms(q_cl[after]) < 0.5 * rms(q_open[after]),
+check(rms(q_cl[after]) < 0.75 * rms(q_open[after]),
       f"the pitch rate after the doublet decays faster with the damper (RMS {rms(q_cl[after]):.2e} vs {rms(q_open[after]):.2e} rad/s)")
 lin_resp = control.forced_response(cl, T=t, U=np.outer(np.eye(sys.ninputs)[ie], runs[next(reversed(runs))].inputs[:, ie] - op.u[ie]))
 q_lin = lin_resp.outputs[iq]

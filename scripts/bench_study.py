@@ -40,6 +40,15 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 TRANSPORT = ROOT / "aircraft" / "transport.toml"
 
 
+class InlineExecutor(concurrent.futures.Executor):
+    """Runs each case at submit, in the calling thread: the sequential reference."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        f = concurrent.futures.Future()
+        f.set_result(fn(*args, **kwargs))
+        return f
+
+
 def trivial(ac, **kw):
     """A study task that does (almost) nothing: the cost of a case is then the overhead."""
     return {"x": kw.get("x", 0.0)}
@@ -76,6 +85,7 @@ def bench_trims(ac, n_trims: int, cores: int):
             models[m] = ac.with_params({"mass.mass_kg": m})
     t_single = []
     fails = 0
+    cpu_s0 = time.process_time()
     for c in sample:
         a = models[c["mass.mass_kg"]]
         t = time.perf_counter()
@@ -84,13 +94,30 @@ def bench_trims(ac, n_trims: int, cores: int):
         except flexair.TrimError:
             fails += 1
         t_single.append(time.perf_counter() - t)
+    single_cpu = (time.process_time() - cpu_s0) / len(sample)
     single = float(np.mean(t_single))
     ideal = single * len(cases) / cores
+    cpu0 = time.process_time()
     wall, df = timed(lambda: study.run(ac, cases, "trim"))
+    cpu = time.process_time() - cpu0
+    # Control: the bare trims (no study layer, models prebuilt) on the same number of threads.
+    # On a loaded machine this shows how much of the ideal the machine itself allows.
+    for c in cases:
+        m = c["mass.mass_kg"]
+        if m not in models:
+            models[m] = ac.with_params({"mass.mass_kg": m})
+
+    def bare(c):
+        try:
+            models[c["mass.mass_kg"]].trim(airspeed=c["airspeed"], altitude=c["altitude"])
+        except flexair.TrimError:
+            pass
+
+    with concurrent.futures.ThreadPoolExecutor(cores) as pool:
+        wall_bare, _ = timed(lambda: list(pool.map(bare, cases)))
     # The same study on one thread: the study layer's own cost per case.
     seq_n = min(len(cases), 2000)
-    wall_seq, _ = timed(lambda: study.run(ac, cases[:seq_n], "trim",
-                                          executor=concurrent.futures.ThreadPoolExecutor(1)))
+    wall_seq, _ = timed(lambda: study.run(ac, cases[:seq_n], "trim", executor=InlineExecutor()))
     return {
         "n_cases": len(cases),
         "failed_cases": int(df.error_type.notna().sum()),
@@ -102,6 +129,12 @@ def bench_trims(ac, n_trims: int, cores: int):
         "ideal_s": ideal,
         "wall_threads_s": wall,
         "ratio": wall / ideal,
+        "cpu_threads_s": cpu,
+        "single_trim_cpu_s": single_cpu,
+        "cpu_ratio": cpu / (single_cpu * len(cases)),
+        "parallelism": cpu / wall,
+        "wall_bare_trims_threads_s": wall_bare,
+        "ratio_bare_trims": wall_bare / ideal,
         "one_thread_study_per_case_s": wall_seq / seq_n,
     }
 
@@ -112,8 +145,8 @@ def bench_dask_overhead(ac, n: int, workers: int):
     out = {"n_cases": n, "workers": workers}
     triv_cases = [{"x": float(i)} for i in range(n)]
     trim_cases = trim_grid(n)
-    # sequential references (inline executor: one thread)
-    one = concurrent.futures.ThreadPoolExecutor(1)
+    # sequential references (inline: the cases run at submit, in this thread)
+    one = InlineExecutor()
     out["seq_trivial_s"], _ = timed(lambda: study.run(ac, triv_cases, trivial, executor=one))
     out["seq_trim_s"], _ = timed(lambda: study.run(ac, trim_cases, "trim", executor=one))
     with LocalCluster(n_workers=workers, processes=True, threads_per_worker=1, dashboard_address=None) as cl, \
@@ -180,8 +213,10 @@ def main():
         res["trims"] = r = bench_trims(ac, 500 if args.quick else 10_000, cores)
         print(f"(a) {r['n_cases']} trims ({r['failed_cases']} failed): single {r['single_trim_s_mean'] * 1e3:.3f} ms "
               f"(median {r['single_trim_s_median'] * 1e3:.3f}), ideal {r['ideal_s']:.2f} s on {cores} cores, "
-              f"threads {r['wall_threads_s']:.2f} s: ratio {r['ratio']:.3f} (target <= 1.3); one-thread study "
-              f"{r['one_thread_study_per_case_s'] * 1e3:.3f} ms/case", flush=True)
+              f"threads {r['wall_threads_s']:.2f} s: ratio {r['ratio']:.3f} (target <= 1.3); CPU time "
+              f"{r['cpu_threads_s']:.2f} s ({r['cpu_ratio']:.3f} x the trims' own, parallelism {r['parallelism']:.2f}); "
+              f"bare trims on {cores} threads {r['wall_bare_trims_threads_s']:.2f} s (ratio {r['ratio_bare_trims']:.3f}); "
+              f"one-thread study {r['one_thread_study_per_case_s'] * 1e3:.3f} ms/case", flush=True)
     if "b" in parts:
         res["dask_overhead"] = r = bench_dask_overhead(ac, 200 if args.quick else 2000, 2)
         for mode in ("one_task_per_case", "batched"):

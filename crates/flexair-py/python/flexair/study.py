@@ -113,11 +113,11 @@ DEFAULT_OUTPUTS = ("alpha", "beta", "theta", "nz", "mach", "qbar", "eas")
 # Worker side: model cache and one case.
 
 _CACHE_SIZE = 64
-_cache: "collections.OrderedDict[str, Aircraft]" = collections.OrderedDict()
+_cache: "collections.OrderedDict[Any, Aircraft]" = collections.OrderedDict()
 _cache_lock = threading.Lock()
 
 
-def _cached(key: str, build: Callable[[], Aircraft]) -> Aircraft:
+def _cached(key, build: Callable[[], Aircraft]) -> Aircraft:
     with _cache_lock:
         ac = _cache.get(key)
         if ac is not None:
@@ -138,12 +138,18 @@ def _model(blob: bytes, base_hash: str, params: Mapping[str, float]) -> Aircraft
     base = _cached(base_hash, lambda: pickle.loads(blob))
     if not params:
         return base
-    text = json.dumps(sorted((k, float(v)) for k, v in params.items()))
-    key = hashlib.sha256((base_hash + text).encode()).hexdigest()
+    # the exact values (float.hex tells -0.0 from 0.0); a tuple key, hashed by the dict itself,
+    # costs less per case than a digest of a JSON text
+    key = (base_hash, tuple(sorted((k, float(v).hex()) for k, v in params.items())))
     return _cached(key, lambda: base.with_params(dict(params)))
 
 
+_PLAIN = (float, int, bool, str, type(None))
+
+
 def _scalar(v: Any) -> Any:
+    if type(v) in _PLAIN:  # the common case, first
+        return v
     if hasattr(v, "item") and callable(v.item):  # numpy scalars
         try:
             v = v.item()
@@ -426,11 +432,10 @@ def _bar(total):
 def _table(cases, results: dict[int, tuple], previous: dict[int, dict]):
     import pandas as pd
 
-    in_cols: list[str] = []
-    for c in cases:
-        for k in c:
-            if k not in in_cols:
-                in_cols.append(k)
+    # Column order: first appearance (dicts keep insertion order; sets make the look-ups cheap
+    # for studies of many thousands of rows).
+    in_cols = list(dict.fromkeys(k for c in cases for k in c))
+    seen = set(in_cols) | {"case_id", "error_type", "error"}
     res_cols: list[str] = []
     rows = []
     for i, case in enumerate(cases):
@@ -443,7 +448,8 @@ def _table(cases, results: dict[int, tuple], previous: dict[int, dict]):
             continue  # not run (interrupted study): left out, resume runs it
         rows.append(row)
         for k in row:
-            if k not in res_cols and k not in in_cols and k not in ("case_id", "error_type", "error"):
+            if k not in seen:
+                seen.add(k)
                 res_cols.append(k)
     columns = ["case_id"] + in_cols + res_cols + ["error_type", "error"]
     records = [[r.get(k) for k in columns] for r in rows]
@@ -553,7 +559,9 @@ def run(
     try:
         if todo and _is_dask(executor):
             client = executor
-            [blob_f] = client.scatter([blob], broadcast=True)
+            # hash=False: a key of its own per run (with the content hash as key, a second run on the
+            # same client could share the key of a finished run, whose release then cancels it)
+            [blob_f] = client.scatter([blob], broadcast=True, hash=False)
             size = _dask_batch(client, len(todo))
             batches = [todo[j : j + size] for j in range(0, len(todo), size)]
             futures = [

@@ -97,9 +97,18 @@ def bench_trims(ac, n_trims: int, cores: int):
     single_cpu = (time.process_time() - cpu_s0) / len(sample)
     single = float(np.mean(t_single))
     ideal = single * len(cases) / cores
+    study.run(ac, cases[:20], "trim")  # warm-up: the first run imports pandas (~0.5 s)
     cpu0 = time.process_time()
     wall, df = timed(lambda: study.run(ac, cases, "trim"))
     cpu = time.process_time() - cpu0
+    # The same with one case per task (the study before batching, 2026-12-18).
+    study._BATCH = 1
+    try:
+        cpu1 = time.process_time()
+        wall_unbatched, _ = timed(lambda: study.run(ac, cases, "trim"))
+        cpu_unbatched = time.process_time() - cpu1
+    finally:
+        study._BATCH = None
     # Control: the bare trims (no study layer, models prebuilt) on the same number of threads.
     # On a loaded machine this shows how much of the ideal the machine itself allows.
     for c in cases:
@@ -114,7 +123,9 @@ def bench_trims(ac, n_trims: int, cores: int):
             pass
 
     with concurrent.futures.ThreadPoolExecutor(cores) as pool:
+        cpu0 = time.process_time()
         wall_bare, _ = timed(lambda: list(pool.map(bare, cases)))
+        cpu_bare = time.process_time() - cpu0
     # The same study on one thread: the study layer's own cost per case.
     seq_n = min(len(cases), 2000)
     wall_seq, _ = timed(lambda: study.run(ac, cases[:seq_n], "trim", executor=InlineExecutor()))
@@ -130,11 +141,16 @@ def bench_trims(ac, n_trims: int, cores: int):
         "wall_threads_s": wall,
         "ratio": wall / ideal,
         "cpu_threads_s": cpu,
+        "batch_size": study._batch_size(len(cases), cores),
+        "wall_threads_one_case_per_task_s": wall_unbatched,
+        "ratio_one_case_per_task": wall_unbatched / ideal,
+        "cpu_ratio_one_case_per_task": cpu_unbatched / (single_cpu * len(cases)),
         "single_trim_cpu_s": single_cpu,
         "cpu_ratio": cpu / (single_cpu * len(cases)),
         "parallelism": cpu / wall,
         "wall_bare_trims_threads_s": wall_bare,
         "ratio_bare_trims": wall_bare / ideal,
+        "cpu_ratio_bare_trims": cpu_bare / (single_cpu * len(cases)),
         "one_thread_study_per_case_s": wall_seq / seq_n,
     }
 
@@ -154,13 +170,13 @@ def bench_dask_overhead(ac, n: int, workers: int):
         study.run(ac, triv_cases[:50], trivial, executor=client)  # warm the workers (imports, model)
         study.run(ac, trim_cases[:50], "trim", executor=client)
         for mode, batch in (("one_task_per_case", 1), ("batched", None)):
-            study._DASK_BATCH = batch
+            study._BATCH = batch
             try:
                 out[f"{mode}_batch_size"] = study._dask_batch(client, n)
                 out[f"dask_trivial_{mode}_s"], _ = timed(lambda: study.run(ac, triv_cases, trivial, executor=client))
                 out[f"dask_trim_{mode}_s"], _ = timed(lambda: study.run(ac, trim_cases, "trim", executor=client))
             finally:
-                study._DASK_BATCH = None
+                study._BATCH = None
     for mode in ("one_task_per_case", "batched"):
         for k in ("trivial", "trim"):
             out[f"overhead_{k}_{mode}_per_case_s"] = (out[f"dask_{k}_{mode}_s"] - out[f"seq_{k}_s"] / workers) / n
@@ -181,8 +197,11 @@ def bench_flutter(ac, n: int, speeds: str):
     opts = {"speeds": speeds}
     out = {"n_cases": len(cases), "speeds": speeds}
     for w in (1, 2):
+        cpu0 = time.process_time()
         out[f"threads_{w}_s"], df = timed(
             lambda: study.run(ac, cases, "flutter", executor=concurrent.futures.ThreadPoolExecutor(w), options=opts))
+        out[f"threads_{w}_cpu_s"] = time.process_time() - cpu0
+        out[f"threads_{w}_parallelism"] = out[f"threads_{w}_cpu_s"] / out[f"threads_{w}_s"]
         out[f"threads_{w}_failed"] = int(df.error_type.notna().sum())
     out["threads_speedup"] = out["threads_1_s"] / out["threads_2_s"]
     for w in (1, 2):
@@ -215,7 +234,10 @@ def main():
               f"(median {r['single_trim_s_median'] * 1e3:.3f}), ideal {r['ideal_s']:.2f} s on {cores} cores, "
               f"threads {r['wall_threads_s']:.2f} s: ratio {r['ratio']:.3f} (target <= 1.3); CPU time "
               f"{r['cpu_threads_s']:.2f} s ({r['cpu_ratio']:.3f} x the trims' own, parallelism {r['parallelism']:.2f}); "
-              f"bare trims on {cores} threads {r['wall_bare_trims_threads_s']:.2f} s (ratio {r['ratio_bare_trims']:.3f}); "
+              f"one case per task {r['wall_threads_one_case_per_task_s']:.2f} s (ratio {r['ratio_one_case_per_task']:.3f}, "
+              f"CPU {r['cpu_ratio_one_case_per_task']:.3f} x); "
+              f"bare trims on {cores} threads {r['wall_bare_trims_threads_s']:.2f} s (ratio {r['ratio_bare_trims']:.3f}, "
+              f"CPU {r['cpu_ratio_bare_trims']:.3f} x); "
               f"one-thread study {r['one_thread_study_per_case_s'] * 1e3:.3f} ms/case", flush=True)
     if "b" in parts:
         res["dask_overhead"] = r = bench_dask_overhead(ac, 200 if args.quick else 2000, 2)
@@ -228,7 +250,9 @@ def main():
     if "c" in parts:
         res["flutter"] = r = bench_flutter(ac, 20 if args.quick else 1000, "170:250:20")
         print(f"(c) flutter study, {r['n_cases']} cases x speeds {r['speeds']}: threads 1 -> 2: "
-              f"{r['threads_1_s']:.2f} s -> {r['threads_2_s']:.2f} s (x{r['threads_speedup']:.2f}); "
+              f"{r['threads_1_s']:.2f} s -> {r['threads_2_s']:.2f} s (x{r['threads_speedup']:.2f}; CPU "
+              f"{r['threads_1_cpu_s']:.2f} s -> {r['threads_2_cpu_s']:.2f} s, parallelism {r['threads_1_parallelism']:.2f} -> "
+              f"{r['threads_2_parallelism']:.2f}); "
               f"Dask 1 -> 2 processes: {r['dask_1_s']:.2f} s -> {r['dask_2_s']:.2f} s (x{r['dask_speedup']:.2f})",
               flush=True)
     res["load_average_end"] = os.getloadavg()

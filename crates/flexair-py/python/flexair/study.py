@@ -303,27 +303,33 @@ def _run_batch(blob, base_hash, task, items, options):
 # ---------------------------------------------------------------------------------------------
 # Client side.
 
-# Cases per Dask task: None chooses it from the study size and the cluster's threads
-# (_dask_batch); 1 submits one task per case.
-_DASK_BATCH: int | None = None
+# Cases per task, for every executor (threads, concurrent.futures, Dask): None chooses it from
+# the study size and the number of worker threads (_batch_size); 1 submits one task per case.
+_BATCH: int | None = None
 # Auto batches: about this many tasks per worker thread (load balance, progress), and at most
-# _DASK_BATCH_MAX cases per task.
-_DASK_TASKS_PER_THREAD = 8
-_DASK_BATCH_MAX = 64
+# _BATCH_MAX cases per task.
+_TASKS_PER_THREAD = 8
+_BATCH_MAX = 64
+
+
+def _batch_size(n: int, threads: int) -> int:
+    """Cases per task for `n` cases on `threads` worker threads: about _TASKS_PER_THREAD
+    tasks per thread, at most _BATCH_MAX cases per task (_BATCH overrides)."""
+    if _BATCH is not None:
+        return max(1, int(_BATCH))
+    return max(1, min(_BATCH_MAX, n // (max(threads, 1) * _TASKS_PER_THREAD)))
 
 
 def _dask_batch(client, n: int) -> int:
     """Cases per Dask task. A Dask task costs about a millisecond of scheduler, client and
     worker time (serialisation, messages, bookkeeping), more than a cheap case (a trim is
-    ~0.2 ms): cases are sent in batches so that each thread still gets about
-    _DASK_TASKS_PER_THREAD tasks."""
-    if _DASK_BATCH is not None:
-        return max(1, int(_DASK_BATCH))
+    ~0.3 ms): cases are sent in batches so that each thread still gets about
+    _TASKS_PER_THREAD tasks."""
     try:
         threads = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
     except Exception:  # noqa: BLE001 (an executor look-alike without scheduler_info)
         threads = 1
-    return max(1, min(_DASK_BATCH_MAX, n // (max(threads, 1) * _DASK_TASKS_PER_THREAD)))
+    return _batch_size(n, threads)
 
 
 def _is_dask(executor) -> bool:
@@ -579,12 +585,19 @@ def run(
             own = executor is None
             pool = concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 1) if own else executor
             try:
-                fut = {pool.submit(_run_case, blob, base_hash, task, split[i][0], split[i][1], options): i for i in todo}
+                workers = getattr(pool, "_max_workers", None) or os.cpu_count() or 1
+                size = _batch_size(len(todo), workers)
+                batches = [todo[j : j + size] for j in range(0, len(todo), size)]
+                fut = {
+                    pool.submit(_run_batch, blob, base_hash, task, [split[i] for i in b], options): b
+                    for b in batches
+                }
                 bar = _bar(len(todo)) if progress else None
                 for f in concurrent.futures.as_completed(fut):
-                    results[fut[f]] = f.result()
+                    for i, r in zip(fut[f], f.result()):
+                        results[i] = r
                     if bar is not None:
-                        bar.update(1)
+                        bar.update(len(fut[f]))
                 if bar is not None:
                     bar.close()
             finally:

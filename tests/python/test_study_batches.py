@@ -1,5 +1,5 @@
-"""flexair.study on Dask: cases go to the workers in batches (several cases per Dask task),
-and one client runs several studies in a row.
+"""flexair.study in batches: cases go to the executor's workers several per task (threads,
+any concurrent.futures executor, Dask), and one Dask client runs several studies in a row.
 
 The reference is the inline (sequential) run of the same study; the batch size must change
 neither a number nor the row order, including uneven last batches and failing cases inside a
@@ -43,13 +43,14 @@ def test_batch_size_rule():
             return {"workers": {f"w{i}": {"nthreads": 1} for i in range(self.threads)}}
 
     assert study._dask_batch(FakeClient(2), 10) == 1  # small studies: one case per task
+    assert study._batch_size(160, 2) == 10 and study._batch_size(15, 2) == 1
     assert study._dask_batch(FakeClient(2), 160) == 10  # about 8 tasks per thread
-    assert study._dask_batch(FakeClient(2), 100_000) == study._DASK_BATCH_MAX
+    assert study._dask_batch(FakeClient(2), 100_000) == study._BATCH_MAX
     try:
-        study._DASK_BATCH = 3
+        study._BATCH = 3
         assert study._dask_batch(FakeClient(2), 100_000) == 3
     finally:
-        study._DASK_BATCH = None
+        study._BATCH = None
 
 
 def test_batches_give_the_inline_table_and_a_client_runs_studies_in_a_row(root):
@@ -62,9 +63,22 @@ def test_batches_give_the_inline_table_and_a_client_runs_studies_in_a_row(root):
     ) as cluster, distributed.Client(cluster) as client:
         try:
             for batch in (1, 4, 5, None):  # 14 cases: 4 and 5 leave uneven last batches
-                study._DASK_BATCH = batch
+                study._BATCH = batch
                 # the same aircraft again on the same client (each run scatters it anew)
                 df = study.run(ac, cases(), "trim", executor=client)
                 pd.testing.assert_frame_equal(df, ref)
         finally:
-            study._DASK_BATCH = None
+            study._BATCH = None
+
+
+def test_thread_batches_give_the_inline_table(root):
+    ac = flexair.Aircraft.from_file(root / "aircraft" / "transport_rigid.toml")
+    ref = study.run(ac, cases(), "trim", executor=InlineExecutor())
+    try:
+        for batch in (1, 3, 14, 100, None):
+            study._BATCH = batch
+            with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+                pd.testing.assert_frame_equal(study.run(ac, cases(), "trim", executor=pool), ref)
+            pd.testing.assert_frame_equal(study.run(ac, cases(), "trim"), ref)  # the default pool
+    finally:
+        study._BATCH = None

@@ -53,7 +53,7 @@ def vg_plot(r, title, path, onset=None):
 ts = flexair.Aircraft.from_file(TYPICAL_SECTION)
 speeds = "100:200:5" if args.quick else "30:200:1"
 ss = ts.flutter(altitude=0.0, speeds=speeds, clamped=True)
-pk = ts.flutter(altitude=0.0, speeds="100:200:5" if args.quick else "75:200:2.5", clamped=True, method="pk")
+pk = ts.flutter(altitude=0.0, speeds="120:160:5" if args.quick else "75:200:2.5", clamped=True, method="pk")
 print(ss.message)
 print(f"state space: flutter {ss.flutter_speed:.3f} m/s at {ss.flutter_frequency_hz:.3f} Hz ({ss.mode}), "
       f"divergence {ss.divergence_speed:.3f} m/s")

@@ -102,7 +102,7 @@ err = max(min(abs(p - c) for c in control_poles) / max(abs(p), 1.0) for p in fle
 check(err < 1e-5, f"the file's [[control_laws]] linearization has the python-control loop's poles (max rel. diff {err:.1e})")
 
 # 5. Nonlinear simulation -----------------------------------------------------------------------
-duration, dt = (6.0, 0.002) if args.quick else (20.0, 0.001)
+duration, dt = (5.0, 0.004) if args.quick else (20.0, 0.001)
 t0, width = 1.0, 2.0
 doublet = [{"input": "elevator", "kind": "doublet", "start_s": t0, "duration_s": width, "amplitude_deg": 1.0}]
 runs = {}

@@ -18,7 +18,7 @@ import flexair
 from _common import TRANSPORT, check, parse_args, pyplot
 
 args = parse_args(__doc__.splitlines()[0])
-duration, dt = (8.0, 0.002) if args.quick else (30.0, 0.001)
+duration, dt = (6.0, 0.004) if args.quick else (30.0, 0.001)
 
 ac = flexair.Aircraft.from_file(TRANSPORT)
 op = ac.trim(airspeed=240.0, altitude=10000.0)

@@ -29,7 +29,12 @@ plt = pyplot()
 
 def vg_plot(r, title, path, onset=None):
     fig, (ax_g, ax_f) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    onset_track = r.mode_names.index(r.mode) if r.mode in r.mode_names else None
     for j, name in enumerate(r.mode_names):
+        if name.startswith(("lag", "actuator", "engine", "kinematic", "height")):
+            continue  # the tracks the CLI's --plot leaves out too (docs/flutter.md) ...
+        if j != onset_track and not np.any(r.frequency_hz[:, j] > 0.0):
+            continue  # ... and those that are real everywhere (spiral, roll subsidence)
         ax_g.plot(r.airspeed_m_s, r.damping_ratio[:, j], label=name)
         ax_f.plot(r.airspeed_m_s, r.frequency_hz[:, j])
     ax_g.axhline(0.0, color="k", lw=0.8)

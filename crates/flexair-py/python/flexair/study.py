@@ -10,9 +10,10 @@ error and never stops the study. The table can be written to Parquet (pyarrow) o
 and ``resume=True`` reruns only the cases missing (or failed) in an existing output.
 
 This module is pure Python over the extension: the Rust calls release the GIL, so the default
-thread pool runs cases in parallel. Workers (threads of one process share them) keep the
-models they built in a module-level cache keyed by the SHA-256 of the pickled aircraft and the
-parameters of the case. See docs/python.md, section "Studies", for the columns of each task.
+thread pool runs cases in parallel. Cases go to the executor in batches (several per task) to
+spread the cost of a task (a future; for Dask, scheduler messages). Workers (threads of one
+process share them) keep the models they built in a module-level cache keyed by the SHA-256 of
+the pickled aircraft and the parameters of the case. See docs/python.md, section "Studies", for the columns of each task.
 
 pandas is required; pyarrow (Parquet), tqdm (progress bar) and dask.distributed are optional
 and imported only when used.

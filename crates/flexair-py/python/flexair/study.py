@@ -14,9 +14,10 @@ and ``resume=True`` reruns only the cases missing (or failed) in an existing out
 runs (aircraft path, cases, task, options).
 
 This module is pure Python over the extension: the Rust calls release the GIL, so the default
-thread pool runs cases in parallel. Workers (threads of one process share them) keep the
-models they built in a module-level cache keyed by the SHA-256 of the pickled aircraft and the
-parameters of the case. See docs/python.md, section "Studies", for the columns of each task.
+thread pool runs cases in parallel. Cases go to the executor in batches (several per task) to
+spread the cost of a task (a future; for Dask, scheduler messages). Workers (threads of one
+process share them) keep the models they built in a module-level cache keyed by the SHA-256 of
+the pickled aircraft and the parameters of the case. See docs/python.md, section "Studies", for the columns of each task.
 
 pandas is required; pyarrow (Parquet), tqdm (progress bar) and dask.distributed are optional
 and imported only when used.
@@ -117,11 +118,11 @@ DEFAULT_OUTPUTS = ("alpha", "beta", "theta", "nz", "mach", "qbar", "eas")
 # Worker side: model cache and one case.
 
 _CACHE_SIZE = 64
-_cache: "collections.OrderedDict[str, Aircraft]" = collections.OrderedDict()
+_cache: "collections.OrderedDict[Any, Aircraft]" = collections.OrderedDict()
 _cache_lock = threading.Lock()
 
 
-def _cached(key: str, build: Callable[[], Aircraft]) -> Aircraft:
+def _cached(key, build: Callable[[], Aircraft]) -> Aircraft:
     with _cache_lock:
         ac = _cache.get(key)
         if ac is not None:
@@ -142,12 +143,18 @@ def _model(blob: bytes, base_hash: str, params: Mapping[str, float]) -> Aircraft
     base = _cached(base_hash, lambda: pickle.loads(blob))
     if not params:
         return base
-    text = json.dumps(sorted((k, float(v)) for k, v in params.items()))
-    key = hashlib.sha256((base_hash + text).encode()).hexdigest()
+    # the exact values (float.hex tells -0.0 from 0.0); a tuple key, hashed by the dict itself,
+    # costs less per case than a digest of a JSON text
+    key = (base_hash, tuple(sorted((k, float(v).hex()) for k, v in params.items())))
     return _cached(key, lambda: base.with_params(dict(params)))
 
 
+_PLAIN = (float, int, bool, str, type(None))
+
+
 def _scalar(v: Any) -> Any:
+    if type(v) in _PLAIN:  # the common case, first
+        return v
     if hasattr(v, "item") and callable(v.item):  # numpy scalars
         try:
             v = v.item()
@@ -292,8 +299,42 @@ def _run_case(blob, base_hash, task, conditions, params, options):
         return cols, type(e).__name__, str(e)
 
 
+def _run_batch(blob, base_hash, task, items, options):
+    """Several cases in one Dask task: [(columns, error_type, error), ...] in the order of
+    `items` ((conditions, params) pairs). Never raises an Exception."""
+    return [_run_case(blob, base_hash, task, c, p, options) for c, p in items]
+
+
 # ---------------------------------------------------------------------------------------------
 # Client side.
+
+# Cases per task, for every executor (threads, concurrent.futures, Dask): None chooses it from
+# the study size and the number of worker threads (_batch_size); 1 submits one task per case.
+_BATCH: int | None = None
+# Auto batches: about this many tasks per worker thread (load balance, progress), and at most
+# _BATCH_MAX cases per task.
+_TASKS_PER_THREAD = 8
+_BATCH_MAX = 64
+
+
+def _batch_size(n: int, threads: int) -> int:
+    """Cases per task for `n` cases on `threads` worker threads: about _TASKS_PER_THREAD
+    tasks per thread, at most _BATCH_MAX cases per task (_BATCH overrides)."""
+    if _BATCH is not None:
+        return max(1, int(_BATCH))
+    return max(1, min(_BATCH_MAX, n // (max(threads, 1) * _TASKS_PER_THREAD)))
+
+
+def _dask_batch(client, n: int) -> int:
+    """Cases per Dask task. A Dask task costs about a millisecond of scheduler, client and
+    worker time (serialisation, messages, bookkeeping), more than a cheap case (a trim is
+    ~0.3 ms): cases are sent in batches so that each thread still gets about
+    _TASKS_PER_THREAD tasks."""
+    try:
+        threads = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())
+    except Exception:  # noqa: BLE001 (an executor look-alike without scheduler_info)
+        threads = 1
+    return _batch_size(n, threads)
 
 
 def _is_dask(executor) -> bool:
@@ -402,11 +443,10 @@ def _bar(total):
 def _table(cases, results: dict[int, tuple], previous: dict[int, dict]):
     import pandas as pd
 
-    in_cols: list[str] = []
-    for c in cases:
-        for k in c:
-            if k not in in_cols:
-                in_cols.append(k)
+    # Column order: first appearance (dicts keep insertion order; sets make the look-ups cheap
+    # for studies of many thousands of rows).
+    in_cols = list(dict.fromkeys(k for c in cases for k in c))
+    seen = set(in_cols) | {"case_id", "error_type", "error"}
     res_cols: list[str] = []
     rows = []
     for i, case in enumerate(cases):
@@ -419,7 +459,8 @@ def _table(cases, results: dict[int, tuple], previous: dict[int, dict]):
             continue  # not run (interrupted study): left out, resume runs it
         rows.append(row)
         for k in row:
-            if k not in res_cols and k not in in_cols and k not in ("case_id", "error_type", "error"):
+            if k not in seen:
+                seen.add(k)
                 res_cols.append(k)
     columns = ["case_id"] + in_cols + res_cols + ["error_type", "error"]
     records = [[r.get(k) for k in columns] for r in rows]
@@ -529,27 +570,39 @@ def run(
     try:
         if todo and _is_dask(executor):
             client = executor
-            [blob_f] = client.scatter([blob], broadcast=True)
+            # hash=False: a key of its own per run (with the content hash as key, a second run on the
+            # same client could share the key of a finished run, whose release then cancels it)
+            [blob_f] = client.scatter([blob], broadcast=True, hash=False)
+            size = _dask_batch(client, len(todo))
+            batches = [todo[j : j + size] for j in range(0, len(todo), size)]
             futures = [
-                client.submit(_run_case, blob_f, base_hash, task, split[i][0], split[i][1], options, pure=False)
-                for i in todo
+                client.submit(_run_batch, blob_f, base_hash, task, [split[i] for i in b], options, pure=False)
+                for b in batches
             ]
             if progress:
                 from distributed import progress as dask_progress
 
                 dask_progress(futures)
-            for i, r in zip(todo, client.gather(futures)):
-                results[i] = tuple(r)
+            for b, rs in zip(batches, client.gather(futures)):
+                for i, r in zip(b, rs):
+                    results[i] = tuple(r)
         elif todo:
             own = executor is None
             pool = concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 1) if own else executor
             try:
-                fut = {pool.submit(_run_case, blob, base_hash, task, split[i][0], split[i][1], options): i for i in todo}
+                workers = getattr(pool, "_max_workers", None) or os.cpu_count() or 1
+                size = _batch_size(len(todo), workers)
+                batches = [todo[j : j + size] for j in range(0, len(todo), size)]
+                fut = {
+                    pool.submit(_run_batch, blob, base_hash, task, [split[i] for i in b], options): b
+                    for b in batches
+                }
                 bar = _bar(len(todo)) if progress else None
                 for f in concurrent.futures.as_completed(fut):
-                    results[fut[f]] = f.result()
+                    for i, r in zip(fut[f], f.result()):
+                        results[i] = r
                     if bar is not None:
-                        bar.update(1)
+                        bar.update(len(fut[f]))
                 if bar is not None:
                     bar.close()
             finally:

@@ -20,6 +20,7 @@ mod check;
 mod fitaero;
 mod flutter;
 mod gust;
+mod import;
 mod linearize;
 mod logcmd;
 mod output;
@@ -73,6 +74,8 @@ enum Command {
     /// Continuous turbulence: A-bar, N0 and the CS 25.341(b) limit loads of every station from
     /// the linear model at a trim.
     Turbulence(turbulence::TurbulenceArgs),
+    /// Import models from other tools: `nastran` (SOL 103 F06 modes, SOL 145 QHH OP4).
+    Import(import::ImportArgs),
     /// MCAP log tools: `recover` a truncated or damaged log.
     Log(logcmd::LogArgs),
 }
@@ -106,6 +109,7 @@ fn main() -> ExitCode {
         Command::Flutter(args) => flutter::run(args),
         Command::Gust(args) => gust::run(args),
         Command::Turbulence(args) => turbulence::run(args),
+        Command::Import(args) => import::run(args),
         Command::Log(args) => logcmd::run(args),
     };
     finish(result)

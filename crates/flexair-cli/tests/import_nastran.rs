@@ -117,28 +117,41 @@ fn mkaero(mach: f64) -> String {
     format!("{mach}:{}", KS.map(|k| k.to_string()).join(","))
 }
 
-/// The modes, frequencies and shapes of the F06 (the rigid mode 1 dropped).
+/// The modes, frequencies, generalized masses (and so stiffnesses) and shapes of the F06 (the
+/// rigid mode 1 dropped); the basic frame x aft, y right, z up is written in body axes,
+/// (x, y, z) -> (-x, y, -z).
 fn check_structure(d: &Path) -> flexair_core::LoadedAircraft {
     let ac = flexair_core::load_aircraft(&d.join("ac.toml")).unwrap();
     let s = &ac.source.spec;
+    assert!(s.is_clamped());
+    assert!(s.reference.is_none() && s.mass.is_none());
     let names: Vec<&str> = s.modes.iter().map(|m| m.name.as_str()).collect();
     assert_eq!(names, ["mode_2", "mode_3"]);
     let two_pi = 2.0 * std::f64::consts::PI;
-    assert_eq!(
-        s.modes[0].frequency_hz,
-        Some(3.947842E+03_f64.sqrt() / two_pi)
-    );
-    assert_eq!(
-        s.modes[1].frequency_hz,
-        Some(1.579137E+04_f64.sqrt() / two_pi)
-    );
-    assert_eq!(s.modes[1].generalized_mass_kg, Some(2.5));
-    assert_eq!(s.modes[0].damping_ratio, Some(0.0));
+    let lambda = [3.947842E+03_f64, 1.579137E+04];
+    let gm = [1.0, 2.5];
+    let gk = [3.947842E+03, 3.947842E+04];
+    for i in 0..2 {
+        let m = &s.modes[i];
+        assert_eq!(m.frequency_hz, Some(lambda[i].sqrt() / two_pi));
+        assert_eq!(m.generalized_mass_kg, Some(gm[i]));
+        assert_eq!(m.damping_ratio, Some(0.0));
+        // K = M omega^2 is the F06's GENERALIZED STIFFNESS (to its 7 digits).
+        let w = two_pi * m.frequency_hz.unwrap();
+        let k = m.generalized_mass_kg.unwrap() * w * w;
+        assert!((k - gk[i]).abs() < 1e-6 * gk[i], "{k} vs {}", gk[i]);
+    }
     let sh = &s.modes[0].shapes["grid_1002"];
-    assert_eq!(sh.translation, [1.234567E-03, -4.0E-04, 0.8]);
-    assert_eq!(sh.rotation, [1.0E-02, -3.0E-02, 0.0]);
+    assert_eq!(sh.translation, [-1.234567E-03, -4.0E-04, -0.8]);
+    assert_eq!(sh.rotation, [-1.0E-02, -3.0E-02, 0.0]);
+    assert_eq!(s.modes[0].shapes["grid_1001"].translation, [0.0, 0.0, -1.0]);
+    assert_eq!(s.modes[0].shapes["grid_1001"].rotation, [0.0, -0.025, 0.0]);
+    assert_eq!(s.modes[1].shapes["grid_1001"].translation, [0.0, 0.0, 1.0]);
     assert_eq!(s.modes[1].shapes["grid_1001"].rotation, [0.0, 0.05, 0.0]);
-    assert_eq!(s.points["grid_1001"].position_m, [1.5, -2.0, 0.25]);
+    assert_eq!(s.modes[1].shapes["grid_1002"].translation, [0.0, 0.0, -0.2]);
+    assert_eq!(s.modes[1].shapes["grid_1002"].rotation, [0.0, 0.07, 0.0]);
+    assert_eq!(s.points["grid_1001"].position_m, [-1.5, -2.0, -0.25]);
+    assert_eq!(s.points["grid_1002"].position_m, [-3.0, 4.0, 0.0]);
     ac
 }
 
@@ -193,6 +206,8 @@ fn imports_modes_shapes_and_referenced_qhh() {
             "1.8",
             "--grid-xyz",
             "1001=1.5,-2,0.25",
+            "--grid-xyz",
+            "1002=3,4,0",
             "--out",
             "ac.toml",
         ],
@@ -203,7 +218,13 @@ fn imports_modes_shapes_and_referenced_qhh() {
         text.contains(r#"{ file = "qhh.op4", name = "QHH", index = 7, part = "imag" }"#),
         "{text}"
     );
-    assert!(text.contains("kind = \"clamped\"") && text.contains("frame = \"structural\""));
+    assert!(text.contains("kind = \"clamped\"") && !text.contains("[reference]"));
+    // The k convention, in the header.
+    assert!(
+        text.contains("Nastran's k = omega c / (2V) with REFC c = 1.8 m is flexair's")
+            && text.contains("k = omega b / V with b = c / 2 = reference_semichord_m"),
+        "{text}"
+    );
     let ac = check_structure(&d);
     check_gaf(&ac, &[0.3]);
     // The written file passes `flexair check` (the table is fitted on load).
@@ -246,6 +267,8 @@ fn nastran_column_blocks_with_rigid_rows_are_written_inline() {
             "1001,1002",
             "--grid-xyz",
             "1001=1.5,-2,0.25",
+            "--grid-xyz",
+            "1002=3,4,0",
             "--out",
             "out/ac.toml",
         ],
@@ -281,4 +304,116 @@ fn nastran_column_blocks_with_rigid_rows_are_written_inline() {
     );
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("holds no matrix named QHH"));
+}
+
+fn fails(o: &std::process::Output, want: &[&str]) {
+    assert!(!o.status.success(), "expected a failure");
+    let e = String::from_utf8_lossy(&o.stderr);
+    for w in want {
+        assert!(e.contains(w), "`{w}` not in: {e}");
+    }
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+#[test]
+fn bad_input_gives_located_errors() {
+    let d = dir("bad");
+    std::fs::write(d.join("wing.f06"), F06).unwrap();
+    let base = |extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = ["import", "nastran", "--f06", "wing.f06", "--out", "ac.toml"]
+            .map(String::from)
+            .to_vec();
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    let run = |extra: &[&str]| {
+        let v = base(extra);
+        let a: Vec<&str> = v.iter().map(|s| s.as_str()).collect();
+        flexair(&d, &a)
+    };
+    // A grid the eigenvectors do not hold: the eigenvector's line in the F06.
+    fails(
+        &run(&[
+            "--grids",
+            "1001,1003",
+            "--grid-xyz",
+            "1001=0,0,0",
+            "--grid-xyz",
+            "1003=1,0,0",
+        ]),
+        &["wing.f06:16:1:", "eigenvector 2 has no grid 1003"],
+    );
+    // A grid without a position.
+    fails(
+        &run(&["--grids", "1001", "--grid-xyz", "1002=0,0,0"]),
+        &["grid 1001 has no position", "--grid-xyz 1001=x,y,z"],
+    );
+    // A listing without the eigenvalue table.
+    std::fs::write(d.join("empty.f06"), "1    WING   PAGE 1\n   nothing here\n").unwrap();
+    let o = flexair(
+        &d,
+        &["import", "nastran", "--f06", "empty.f06", "--out", "e.toml"],
+    );
+    fails(&o, &["empty.f06", "R E A L   E I G E N V A L U E S"]);
+    // A rigid-body mode kept: its line.
+    fails(
+        &run(&["--rigid-modes", "0"]),
+        &["wing.f06:6:1:", "mode 1", "must be positive"],
+    );
+    // A generalized stiffness that is not eigenvalue x mass.
+    std::fs::write(
+        d.join("stiff.f06"),
+        F06.replace("3.947842E+04", "3.000000E+04"),
+    )
+    .unwrap();
+    let o = flexair(
+        &d,
+        &["import", "nastran", "--f06", "stiff.f06", "--out", "s.toml"],
+    );
+    fails(&o, &["stiff.f06:8:1:", "GENERALIZED STIFFNESS"]);
+
+    // QHH problems: the name, the size, real data, a missing REFC or MKAERO.
+    let (re, im) = q(2, 0.1, 0.3);
+    std::fs::write(d.join("one.op4"), op4(&[("QHH", &re, &im)])).unwrap();
+    let mk = format!("0.3:{}", KS.map(|k| k.to_string()).join(","));
+    fails(
+        &run(&[
+            "--op4",
+            "one.op4",
+            "--op4-name",
+            "QKK",
+            "--mkaero",
+            &mk,
+            "--refc",
+            "1",
+        ]),
+        &["one.op4", "holds no matrix named QKK", "it holds: QHH"],
+    );
+    fails(
+        &run(&["--op4", "one.op4", "--mkaero", &mk, "--refc", "1"]),
+        &["one.op4", "QHH", "1 matrices of 2 x 2; expected 8 of 2 x 2"],
+    );
+    let (re4, im4) = q(4, 0.1, 0.3);
+    std::fs::write(d.join("four.op4"), op4(&[("QHH", &re4, &im4)])).unwrap();
+    fails(
+        &run(&["--op4", "four.op4", "--mkaero", "0.3:0.1", "--refc", "1"]),
+        &[
+            "four.op4",
+            "has 4 rows; expected one per mode of wing.f06 (3) or per elastic mode (2)",
+        ],
+    );
+    fails(
+        &run(&["--op4", "one.op4", "--mkaero", "0.3:0.1"]),
+        &["refc", "required"],
+    );
+    fails(
+        &run(&["--op4", "one.op4", "--refc", "1"]),
+        &["mkaero", "required"],
+    );
+    fails(
+        &run(&["--op4", "missing.op4", "--mkaero", "0.3:0.1", "--refc", "1"]),
+        &["missing.op4"],
+    );
+    fails(&run(&["--mkaero", "0.3:a"]), &["`0.3:a`", "MACH:k1,k2"]);
+    assert!(!d.join("ac.toml").exists(), "nothing written on an error");
 }

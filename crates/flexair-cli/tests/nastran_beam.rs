@@ -17,6 +17,8 @@
 //!   as Nastran prints them, Fortran exponents) and an ASCII OP4 file with one complex QHH
 //!   matrix per k (16 digits), MKAERO k in Nastran's convention k = omega c / (2V) with
 //!   REFC = c = 2 b.
+//! - Shipped: the F06 and OP4 files are also in tests/fixtures/nastran_beam (docs/nastran.md's
+//!   example runs on them); the test checks that they are what the generator writes.
 //! - Compared: the imported file against the same model written directly in TOML here (inline
 //!   matrices, from the generator's numbers rounded as the F06 prints them): `flexair flutter`
 //!   state space and p-k (flutter and divergence, and every eigenvalue of the sweep in the
@@ -591,8 +593,24 @@ fn imported_fe_beam_gives_the_flutter_and_divergence_of_the_direct_toml() {
     assert!((f1 / f_cont - 1.0).abs() < 0.05, "{f1} vs {f_cont}");
 
     let dd = dir("e2e");
-    std::fs::write(dd.join("beam.f06"), f06(&d)).unwrap();
-    std::fs::write(dd.join("qhh.op4"), op4(&d)).unwrap();
+    let (f06_text, op4_text) = (f06(&d), op4(&d));
+    std::fs::write(dd.join("beam.f06"), &f06_text).unwrap();
+    std::fs::write(dd.join("qhh.op4"), &op4_text).unwrap();
+    // The copy in tests/fixtures/nastran_beam (the example of docs/nastran.md, 10 kB) is what
+    // this generator writes; FLEXAIR_WRITE_NASTRAN_FIXTURE=1 rewrites it.
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/nastran_beam");
+    if std::env::var_os("FLEXAIR_WRITE_NASTRAN_FIXTURE").is_some() {
+        std::fs::create_dir_all(&fixture).unwrap();
+        std::fs::write(fixture.join("beam.f06"), &f06_text).unwrap();
+        std::fs::write(fixture.join("qhh.op4"), &op4_text).unwrap();
+    }
+    for (name, text) in [("beam.f06", &f06_text), ("qhh.op4", &op4_text)] {
+        let shipped = std::fs::read_to_string(fixture.join(name)).unwrap_or_default();
+        assert!(
+            shipped == *text,
+            "tests/fixtures/nastran_beam/{name} is not what the generator writes (FLEXAIR_WRITE_NASTRAN_FIXTURE=1 rewrites it)"
+        );
+    }
     std::fs::write(dd.join("direct.toml"), direct_toml(&d)).unwrap();
     let mut args: Vec<String> = [
         "import", "nastran", "--f06", "beam.f06", "--op4", "qhh.op4", "--refc",

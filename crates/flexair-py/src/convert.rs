@@ -273,3 +273,123 @@ pub fn environment(
         .py(py)
         .map(Some)
 }
+
+/// One row of a real eigenvalue table from Python: (mode, extraction order, eigenvalue,
+/// radians, cycles, generalized mass, generalized stiffness).
+pub type EigenvalueRow = (u64, u64, f64, f64, f64, f64, f64);
+/// One eigenvector from Python: (mode, [(grid, [T1, T2, T3, R1, R2, R3]), ...]).
+pub type EigenvectorRows = (u64, Vec<(u64, [f64; 6])>);
+
+/// The arguments of `_import_nastran` as the core's request: the modes from the F06 file or
+/// from the given rows (their listing lines 0), the defaults of `flexair import nastran`.
+#[allow(clippy::too_many_arguments)]
+pub fn nastran_request(
+    py: Python<'_>,
+    out: std::path::PathBuf,
+    f06: Option<std::path::PathBuf>,
+    eigenvalues: Option<Vec<EigenvalueRow>>,
+    eigenvectors: Option<Vec<EigenvectorRows>>,
+    modes_source: Option<String>,
+    grid_positions: Option<std::collections::BTreeMap<u64, [f64; 3]>>,
+    positions_source: Option<String>,
+    grids: Option<Vec<u64>>,
+    op4: Option<std::path::PathBuf>,
+    op4_name: Option<String>,
+    mkaero: Option<Vec<(f64, Vec<f64>)>>,
+    refc: Option<f64>,
+    rigid_modes: Option<usize>,
+    damping: f64,
+    symmetry: Option<String>,
+    basic_frame: Option<String>,
+    name: Option<String>,
+) -> PyResult<flexair_core::nastran::import::NastranImport> {
+    use crate::errors::IntoPyResult;
+    use flexair_core::nastran::f06::{F06Eigenvalue, F06Eigenvector, F06GridValues, F06Modes};
+    use flexair_core::nastran::import::{BasicFrame, GIVEN_POSITIONS, NastranImport, read_f06};
+    let (modes, source, stem) = match (&f06, eigenvalues) {
+        (Some(p), None) => (
+            py.detach(|| read_f06(p)).py(py)?,
+            p.display().to_string(),
+            p.file_stem().map(|s| s.to_string_lossy().into_owned()),
+        ),
+        (None, Some(rows)) => {
+            let eigenvalues = rows
+                .into_iter()
+                .map(|r| F06Eigenvalue {
+                    mode: r.0,
+                    extraction_order: r.1,
+                    eigenvalue: r.2,
+                    radians: r.3,
+                    cycles: r.4,
+                    generalized_mass: r.5,
+                    generalized_stiffness: r.6,
+                    line: 0,
+                })
+                .collect();
+            let eigenvectors = eigenvectors
+                .unwrap_or_default()
+                .into_iter()
+                .map(|(mode, g)| F06Eigenvector {
+                    mode,
+                    eigenvalue: None,
+                    grids: g
+                        .into_iter()
+                        .map(|(id, values)| F06GridValues {
+                            id,
+                            values,
+                            line: 0,
+                        })
+                        .collect(),
+                    line: 0,
+                })
+                .collect();
+            let src = modes_source.clone().unwrap_or_else(|| "<modes>".into());
+            let stem = std::path::Path::new(&src)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned());
+            (
+                F06Modes {
+                    eigenvalues,
+                    eigenvectors,
+                },
+                src,
+                stem,
+            )
+        }
+        _ => {
+            return Err(invalid(
+                py,
+                "from_nastran",
+                "give the modes either as an F06 file (f06=) or from an OP2 file (op2=)",
+            ));
+        }
+    };
+    let basic_frame = match basic_frame.as_deref().unwrap_or("structural") {
+        "structural" => BasicFrame::Structural,
+        "body" => BasicFrame::Body,
+        other => {
+            return Err(invalid(
+                py,
+                "basic_frame",
+                format!("`{other}`: expected \"structural\" (x aft, y right, z up) or \"body\""),
+            ));
+        }
+    };
+    Ok(NastranImport {
+        modes,
+        modes_source: modes_source.unwrap_or(source),
+        grid_positions: grid_positions.unwrap_or_default(),
+        positions_source: positions_source.unwrap_or_else(|| GIVEN_POSITIONS.into()),
+        grids: grids.unwrap_or_default(),
+        op4,
+        op4_name: op4_name.unwrap_or_else(|| "QHH".into()),
+        mkaero: mkaero.unwrap_or_default(),
+        refc,
+        rigid_modes,
+        damping,
+        symmetry: symmetry.unwrap_or_else(|| "symmetric".into()),
+        basic_frame,
+        name: name.or(stem).unwrap_or_else(|| "nastran".into()),
+        out,
+    })
+}

@@ -11,6 +11,7 @@ pub mod errors;
 pub mod flutter;
 pub mod log;
 pub mod matrices;
+pub mod nastran;
 pub mod pickle;
 pub mod results;
 pub mod simulator;
@@ -30,6 +31,7 @@ fn flexair_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(pickle::_unpickle, m)?)?;
     m.add_function(wrap_pyfunction!(log::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(matrices::read_op4, m)?)?;
+    m.add_function(wrap_pyfunction!(nastran::_import_nastran, m)?)?;
     m.add_function(wrap_pyfunction!(errors::_testing_panic, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

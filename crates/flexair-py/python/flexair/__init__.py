@@ -69,6 +69,7 @@ from ._flexair import (
 
 from . import _flexair
 from . import study  # noqa: E402  (flexair.study.run: studies over many cases)
+from . import nastran  # noqa: E402  (flexair.nastran.from_nastran: Nastran import)
 
 
 class Log(dict):
@@ -106,6 +107,7 @@ __all__ = [
     "Simulator",
     "FlutterResult",
     "study",
+    "nastran",
     "read_log",
     "Log",
     "read_op4",

@@ -559,4 +559,10 @@ def read_op4(path: PathLike) -> dict[str, Any]:
 # progress=False, options=None) -> pandas.DataFrame, flexair.study.read_results(path).
 from . import study as study
 
+# Nastran import (typed in flexair/nastran.py; docs/nastran.md "Python"):
+# flexair.nastran.from_nastran(out, *, f06=None, op2=None, bdf=None, op4=None, op4_name="QHH",
+# mkaero=None, grids=None, grid_xyz=None, refc=None, rigid_modes=None, damping=0.0,
+# symmetry="symmetric", basic_frame="structural", name=None, subcase=None) -> dict.
+from . import nastran as nastran
+
 __all__: list[str]

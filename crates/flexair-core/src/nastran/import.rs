@@ -202,10 +202,14 @@ pub fn parse_grid_xyz(s: &str) -> Result<(u64, [f64; 3]), Error> {
     Ok((id, [v[0], v[1], v[2]]))
 }
 
-/// The QHH matrices kept: references, or the numbers with the reason they are inline.
+/// A real matrix as rows.
+type Rows = Vec<Vec<f64>>;
+
+/// The QHH matrices kept: references, or (real, imaginary) per (Mach, k) with the reason they
+/// are inline.
 enum Gaf {
     Reference { file: String, name: String },
-    Inline(Vec<(Vec<Vec<f64>>, Vec<Vec<f64>>)>, String),
+    Inline(Vec<(Rows, Rows)>, String),
 }
 
 /// Build the aircraft file of `req` and write it to `req.out`.
@@ -567,7 +571,7 @@ pub fn aircraft_text(req: &NastranImport) -> Result<ImportSummary, Error> {
                     }
                 }
                 Gaf::Inline(mats, _) => {
-                    let fmt = |m: &Vec<Vec<f64>>| {
+                    let fmt = |m: &Rows| {
                         let rows: Vec<String> = m
                             .iter()
                             .map(|r| {
@@ -723,7 +727,7 @@ fn read_qhh(req: &NastranImport, op4: &Path, n_all: usize, rigid: usize) -> Resu
         } else {
             (mats[0], i * nh)
         };
-        let pick = |f: &dyn Fn(usize, usize) -> f64| -> Vec<Vec<f64>> {
+        let pick = |f: &dyn Fn(usize, usize) -> f64| -> Rows {
             (first_row..nh)
                 .map(|r| (first_row..nh).map(|c| f(r, c0 + c)).collect())
                 .collect()

@@ -126,8 +126,40 @@ def test_pynastran_column_blocks_and_several_options(flexair_bin, tmp_path, monk
     s = nastran.from_nastran("py.toml", f06="wing.f06", op4="qhh.op4", mkaero=[(0.3, KS)],
                              refc=1.8, grids=[1002], damping=0.02, symmetry="antisymmetric",
                              basic_frame="body", name="w", grid_xyz=XYZ)
-    assert s["gaf"] == "inline" and "column blocks" in s["inline_reason"]
+    # Referenced: each k's columns and the elastic rows cut by ranges.
+    assert s["gaf"] == "referenced" and s["inline_reason"] is None
     assert (tmp_path / "py.toml").read_bytes() == (tmp_path / "cli.toml").read_bytes()
+    text = (tmp_path / "py.toml").read_text()
+    assert 'part = "real", rows = [1, 3], columns = [22, 24] }' in text
+    # Elsewhere than the output's folder: inline, the same on both routes.
+    (tmp_path / "sub").mkdir()
+    cli(flexair_bin, tmp_path, "import", "nastran", "--f06", "wing.f06", *args, *XYZ_ARGS,
+        "--out", "sub/cli.toml")
+    s = nastran.from_nastran("sub/py.toml", f06="wing.f06", op4="qhh.op4", mkaero=[(0.3, KS)],
+                             refc=1.8, grids=[1002], damping=0.02, symmetry="antisymmetric",
+                             basic_frame="body", name="w", grid_xyz=XYZ)
+    assert s["gaf"] == "inline" and "not inside the output file's folder" in s["inline_reason"]
+    assert (tmp_path / "sub/py.toml").read_bytes() == (tmp_path / "sub/cli.toml").read_bytes()
+    a = flexair.Aircraft.from_file("py.toml")
+    b = flexair.Aircraft.from_file("sub/py.toml")
+    ra = a.flutter(altitude=0.0, speeds=[50.0, 60.0], method="pk").to_dict()
+    rb = b.flutter(altitude=0.0, speeds=[50.0, 60.0], method="pk").to_dict()
+    assert _numbers(ra) == _numbers(rb) and len(_numbers(ra)) > 10
+
+
+def _numbers(v):
+    """Every number of a nested result, in order (strings, which may name files, left out)."""
+    if isinstance(v, dict):
+        return [x for k in sorted(v) for x in _numbers(v[k])]
+    if isinstance(v, (list, tuple)):
+        return [x for e in v for x in _numbers(e)]
+    if isinstance(v, bool) or v is None:
+        return [v]
+    if isinstance(v, (int, float)):
+        return [v]
+    if isinstance(v, np.ndarray):
+        return v.ravel().tolist()
+    return []
     got = flexair.read_op4(tmp_path / "qhh.op4")["QHH"]
     np.testing.assert_array_equal(got, m.data)
 
@@ -177,7 +209,7 @@ def test_op2_route_gives_the_f06_routes_model(tmp_path, monkeypatch):
     common = dict(op4="qhh.op4", mkaero=[(0.3, KS)], refc=1.8, grid_xyz=XYZ, name="w")
     nastran.from_nastran("f06.toml", f06="wing.f06", **common)
     s = nastran.from_nastran("op2.toml", op2=_op2_like(), **common)
-    assert s["rigid_dropped"] == 1 and s["gaf"] == "inline"
+    assert s["rigid_dropped"] == 1 and s["gaf"] == "referenced"   # rows = [1, 3] ...
     a = _uncommented((tmp_path / "f06.toml").read_text())
     b = _uncommented((tmp_path / "op2.toml").read_text())
     assert a == b

@@ -274,7 +274,52 @@ fn nastran_column_blocks_with_rigid_rows_are_written_inline() {
         ],
     );
     ok(&o);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("GAF written inline"));
+    // The OP4 file is outside the output's folder: the numbers are written inline.
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("GAF written inline"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let ac = check_structure(&d.join("out"));
+    check_gaf(&ac, &[0.3, 0.6]);
+    ok(&flexair(&d, &["check", "out/ac.toml"]));
+
+    // Next to it: referenced, the elastic rows and each k's columns cut by ranges.
+    std::fs::copy(d.join("qhh.op4"), d.join("out/qhh.op4")).unwrap();
+    std::fs::copy(d.join("wing.f06"), d.join("out/wing.f06")).unwrap();
+    let o = flexair(
+        &d.join("out"),
+        &[
+            "import",
+            "nastran",
+            "--f06",
+            "wing.f06",
+            "--op4",
+            "qhh.op4",
+            "--mkaero",
+            &mkaero(0.3),
+            "--mkaero",
+            &mkaero(0.6),
+            "--refc",
+            "1.8",
+            "--grid-xyz",
+            "1001=1.5,-2,0.25",
+            "--grid-xyz",
+            "1002=3,4,0",
+            "--out",
+            "ac.toml",
+        ],
+    );
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("GAF referencing the OP4 file"));
+    let text = std::fs::read_to_string(d.join("out/ac.toml")).unwrap();
+    // Block 15 (Mach 0.6, k = 1.0) of 3 columns, its rows and columns of the elastic modes.
+    assert!(
+        text.contains(
+            r#"{ file = "qhh.op4", name = "QHH", part = "imag", rows = [1, 3], columns = [46, 48] }"#
+        ),
+        "{text}"
+    );
     let ac = check_structure(&d.join("out"));
     check_gaf(&ac, &[0.3, 0.6]);
     ok(&flexair(&d, &["check", "out/ac.toml"]));

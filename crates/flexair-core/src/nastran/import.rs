@@ -19,8 +19,9 @@
 //! - QHH: `[gaf]` over the kept modes with one `[[gaf.unsteady.tabulated]]` node per Mach number
 //!   of MKAERO. Nastran's reduced frequency k = omega c / (2V), c = REFC, equals flexair's
 //!   k = omega b / V with b = `reference_semichord_m` = REFC / 2: the k values are written
-//!   unchanged. The matrices are referenced from the OP4 file when it holds one kept-modes
-//!   matrix per (Mach, k) in the output's folder; otherwise they are written inline.
+//!   unchanged. The matrices are referenced from the OP4 file (by `index` per (Mach, k), or
+//!   by `rows`/`columns` ranges for column blocks and dropped rigid-body rows) when it is in
+//!   the output's folder; otherwise they are written inline.
 
 use crate::error::{ConfigErrors, Diagnostic, Error};
 use crate::nastran::f06::{F06Modes, parse_f06};
@@ -90,7 +91,7 @@ pub struct NastranImport {
 pub enum GafWritten {
     /// No QHH given: the structure in vacuo.
     None,
-    /// References to the OP4 file.
+    /// References to the OP4 file (with `rows`/`columns` ranges where needed).
     Referenced,
     /// Inline numbers, with the reason.
     Inline(String),
@@ -208,7 +209,16 @@ type Rows = Vec<Vec<f64>>;
 /// The QHH matrices kept: references, or (real, imaginary) per (Mach, k) with the reason they
 /// are inline.
 enum Gaf {
-    Reference { file: String, name: String },
+    /// References to `file`: one matrix per (Mach, k) (`per_k`) or one of column blocks, each
+    /// nh x nh, the rows and columns from `first` on kept (`rows`/`columns` ranges when
+    /// `first > 0` or for column blocks).
+    Reference {
+        file: String,
+        name: String,
+        per_k: bool,
+        nh: usize,
+        first: usize,
+    },
     Inline(Vec<(Rows, Rows)>, String),
 }
 
@@ -556,15 +566,31 @@ pub fn aircraft_text(req: &NastranImport) -> Result<ImportSummary, Error> {
             let kl: Vec<String> = ks.iter().map(|k| num(*k)).collect();
             let _ = writeln!(w, "k = [{}]", kl.join(", "));
             match g {
-                Gaf::Reference { file, name } => {
+                Gaf::Reference {
+                    file,
+                    name,
+                    per_k,
+                    nh,
+                    first,
+                } => {
+                    let (nh, first) = (*nh, *first);
                     for part in ["real", "imag"] {
                         let refs: Vec<String> = (index..index + ks.len())
                             .map(|i| {
-                                format!(
-                                    "{{ file = {}, name = {}, index = {i}, part = \"{part}\" }}",
-                                    q(file),
-                                    q(name)
-                                )
+                                let head = format!("{{ file = {}, name = {}", q(file), q(name));
+                                if *per_k && first == 0 {
+                                    format!("{head}, index = {i}, part = \"{part}\" }}")
+                                } else if *per_k {
+                                    format!(
+                                        "{head}, index = {i}, part = \"{part}\", rows = [{first}, {nh}], columns = [{first}, {nh}] }}"
+                                    )
+                                } else {
+                                    format!(
+                                        "{head}, part = \"{part}\", rows = [{first}, {nh}], columns = [{}, {}] }}",
+                                        i * nh + first,
+                                        (i + 1) * nh
+                                    )
+                                }
                             })
                             .collect();
                         let _ = writeln!(w, "{part} = [{}]", refs.join(", "));
@@ -705,21 +731,17 @@ fn read_qhh(req: &NastranImport, op4: &Path, n_all: usize, rigid: usize) -> Resu
             .map(|r| r.to_string_lossy().replace('\\', "/")),
         _ => None,
     };
-    let why = if !per_k {
-        Some("QHH is one matrix of column blocks, which a file reference cannot slice".to_string())
-    } else if first_row != 0 {
-        Some("the rigid-body modes' rows and columns of QHH are dropped".to_string())
-    } else if rel.is_none() {
-        Some("the OP4 file is not inside the output file's folder".to_string())
-    } else {
-        None
-    };
-    let Some(why) = why else {
+    if let Some(file) = rel {
         return Ok(Gaf::Reference {
-            file: rel.unwrap_or_default(),
+            file,
             name: mats[0].name.clone(),
+            per_k,
+            nh,
+            first: first_row,
         });
-    };
+    }
+    let why = "the OP4 file is not inside the output file's folder (a reference must stay in it)"
+        .to_string();
     let mut out = Vec::with_capacity(nk);
     for i in 0..nk {
         let (m, c0) = if per_k {

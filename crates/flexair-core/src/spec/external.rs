@@ -190,7 +190,7 @@ fn within(path: &str, field: &str) -> bool {
 }
 
 /// The keys of a reference.
-const KEYS: [&str; 4] = ["file", "name", "index", "part"];
+const KEYS: [&str; 6] = ["file", "name", "index", "part", "rows", "columns"];
 
 /// What a field holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -456,7 +456,9 @@ impl<'a> Resolver<'a> {
         let mats = match self.read(&r.file).and_then(|k| {
             let l = &self.cache[&k];
             match &l.parsed {
-                Ok(p) => select(p, &r, want).map(|m| (m, l.index)),
+                Ok(p) => select(p, &r, want)
+                    .and_then(|m| cut(m, &r))
+                    .map(|m| (m, l.index)),
                 Err(e) => Err(e.clone()),
             }
         }) {
@@ -707,6 +709,65 @@ struct Reference {
     name: Option<String>,
     index: Option<usize>,
     part: Part,
+    /// `rows = [start, end]`: 0-based, end excluded.
+    rows: Option<(usize, usize)>,
+    /// `columns = [start, end]`: 0-based, end excluded.
+    columns: Option<(usize, usize)>,
+}
+
+/// `[start, end]` of integers with 0 <= start < end.
+fn range(key: &str, v: &Kind) -> Result<(usize, usize), String> {
+    let err = || {
+        format!(
+            "`{key}` of an external matrix must be [start, end]: integers, 0-based, end excluded, start < end (e.g. [0, 4] for the first four)"
+        )
+    };
+    let Kind::Seq(items) = v else {
+        return Err(err());
+    };
+    match items.as_slice() {
+        [a, b] => match (&a.kind, &b.kind) {
+            (Kind::Int(a), Kind::Int(b)) if *a >= 0 && b > a => Ok((*a as usize, *b as usize)),
+            _ => Err(err()),
+        },
+        _ => Err(err()),
+    }
+}
+
+/// The `rows` and `columns` ranges of a reference applied to each matrix it selected.
+fn cut(mats: Vec<Mat>, r: &Reference) -> Result<Vec<Mat>, String> {
+    if r.rows.is_none() && r.columns.is_none() {
+        return Ok(mats);
+    }
+    mats.into_iter()
+        .map(|m| {
+            let (r0, r1) = r.rows.unwrap_or((0, m.rows));
+            let (c0, c1) = r.columns.unwrap_or((0, m.cols));
+            if r1 > m.rows {
+                return Err(format!(
+                    "`rows = [{r0}, {r1}]` but the matrix has {} rows",
+                    m.rows
+                ));
+            }
+            if c1 > m.cols {
+                return Err(format!(
+                    "`columns = [{c0}, {c1}]` but the matrix has {} columns",
+                    m.cols
+                ));
+            }
+            let pick = |v: &[f64]| -> Vec<f64> {
+                (r0..r1)
+                    .flat_map(|i| v[i * m.cols + c0..i * m.cols + c1].iter().copied())
+                    .collect()
+            };
+            Ok(Mat {
+                rows: r1 - r0,
+                cols: c1 - c0,
+                re: pick(&m.re),
+                im: m.im.as_deref().map(pick),
+            })
+        })
+        .collect()
 }
 
 fn parse_reference(entries: &[Entry]) -> Result<Reference, String> {
@@ -715,6 +776,8 @@ fn parse_reference(entries: &[Entry]) -> Result<Reference, String> {
         name: None,
         index: None,
         part: Part::Unset,
+        rows: None,
+        columns: None,
     };
     for e in entries {
         match (e.key.as_str(), &e.value.kind) {
@@ -735,6 +798,8 @@ fn parse_reference(entries: &[Entry]) -> Result<Reference, String> {
             ("part", _) => {
                 return Err("`part` of an external matrix must be \"real\" or \"imag\"".into());
             }
+            ("rows", v) => r.rows = Some(range("rows", v)?),
+            ("columns", v) => r.columns = Some(range("columns", v)?),
             (k, _) => {
                 return Err(format!(
                     "unknown key `{k}` in an external matrix reference; expected one of: {}",

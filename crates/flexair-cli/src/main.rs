@@ -20,6 +20,7 @@ mod check;
 mod fitaero;
 mod flutter;
 mod gust;
+mod import;
 mod linearize;
 mod logcmd;
 mod output;
@@ -77,6 +78,8 @@ enum Command {
     /// Studies: one task (trim, linearize, flutter, gust, simulate) over the cases of a study file, on every
     /// core, one row per case in a Parquet or JSON Lines table (docs/studies.md).
     Study(study::StudyArgs),
+    /// Import models from other tools: `nastran` (SOL 103 F06 modes, SOL 145 QHH OP4).
+    Import(import::ImportArgs),
     /// MCAP log tools: `recover` a truncated or damaged log.
     Log(logcmd::LogArgs),
 }
@@ -111,6 +114,7 @@ fn main() -> ExitCode {
         Command::Gust(args) => gust::run(args),
         Command::Turbulence(args) => turbulence::run(args),
         Command::Study(args) => study::run(args),
+        Command::Import(args) => import::run(args),
         Command::Log(args) => logcmd::run(args),
     };
     finish(result)

@@ -70,6 +70,7 @@ from ._flexair import (
 from . import _flexair
 from . import study  # noqa: E402  (flexair.study.run: studies over many cases)
 from . import plots  # noqa: E402  (flexair.plots: envelope pictures; matplotlib when called)
+from . import nastran  # noqa: E402  (flexair.nastran.from_nastran: Nastran import)
 
 
 class Log(dict):
@@ -108,6 +109,7 @@ __all__ = [
     "FlutterResult",
     "study",
     "plots",
+    "nastran",
     "read_log",
     "Log",
     "read_op4",

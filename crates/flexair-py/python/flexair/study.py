@@ -165,14 +165,15 @@ def _scalar(v: Any) -> Any:
     raise TypeError(f"result values must be scalars (bool, int, float, str or None), got {type(v).__name__}")
 
 
-def _outputs(names: Sequence[str], values: Mapping[str, float], wanted) -> dict[str, Any]:
+def _outputs(ac: Aircraft, values: Mapping[str, float], wanted) -> dict[str, Any]:
+    # (`ac.output_names` builds a list: read only for the error message.)
     chosen = DEFAULT_OUTPUTS if wanted is None else wanted
     row = {}
     for n in chosen:
         if n in values:
             row[f"output.{n}"] = values[n]
         elif wanted is not None:
-            raise InputError(f"options['outputs']: unknown output {n!r} (the aircraft has {list(names)[:8]}...)")
+            raise InputError(f"options['outputs']: unknown output {n!r} (the aircraft has {list(ac.output_names)[:8]}...)")
     return row
 
 
@@ -184,7 +185,7 @@ def _trim_row(ac: Aircraft, op, wanted) -> dict[str, Any]:
     }
     for n, v in op.inputs.items():
         row[f"input.{n}"] = v
-    row.update(_outputs(ac.output_names, op.outputs, wanted))
+    row.update(_outputs(ac, op.outputs, wanted))
     return row
 
 
@@ -227,7 +228,7 @@ def _task_simulate(ac, kw, wanted):
         "nz_min": s["nz_min"],
         "nz_max": s["nz_max"],
     }
-    row.update({f"final.{k}": v for k, v in _outputs(ac.output_names, res.final_outputs, wanted).items()})
+    row.update({f"final.{k}": v for k, v in _outputs(ac, res.final_outputs, wanted).items()})
     return row
 
 

@@ -105,8 +105,12 @@ pub const SOLVERS: [(&str, &str); 10] = [
 ];
 
 /// `simulate --solver help` (or `--solver=help`) on the command line.
-pub fn solver_help_requested() -> bool {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+pub fn solver_help_requested(argv: &[std::ffi::OsString]) -> bool {
+    let args: Vec<String> = argv
+        .iter()
+        .skip(1)
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
     args.first().is_some_and(|c| c == "simulate")
         && (args
             .windows(2)

@@ -6,6 +6,7 @@
 //! results are identical; long calls release the GIL.
 
 pub mod aircraft;
+pub mod cli;
 pub mod convert;
 pub mod errors;
 pub mod flutter;
@@ -33,6 +34,7 @@ fn flexair_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(matrices::read_op4, m)?)?;
     m.add_function(wrap_pyfunction!(nastran::_import_nastran, m)?)?;
     m.add_function(wrap_pyfunction!(errors::_testing_panic, m)?)?;
+    m.add_function(wrap_pyfunction!(cli::_cli_main, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

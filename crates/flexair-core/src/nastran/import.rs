@@ -225,7 +225,8 @@ enum Gaf {
 /// Build the aircraft file of `req` and write it to `req.out`.
 pub fn import(req: &NastranImport) -> Result<ImportSummary, Error> {
     let summary = aircraft_text(req)?;
-    std::fs::write(&req.out, &summary.text).map_err(io(&req.out))?;
+    // Whole or not at all: an interrupted or failed write leaves no half-written file.
+    crate::run::write_atomic(&req.out, summary.text.as_bytes())?;
     Ok(summary)
 }
 
